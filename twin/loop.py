@@ -1,0 +1,144 @@
+"""The closed loop: sense, control, drive, step the physics; owns time.
+
+Every control period T (0.2 ms, the paper's sampling time):
+
+1. the sensor measures the plant at t_k = k*T;
+2. the controller computes the force commands u_k from the reference at t_k and the measurement;
+3. the drive turns u_k into currents, which are held (zero-order hold) while MuJoCo advances
+   T/timestep physics steps;
+4. the row of t_k (reference, measurement, truth, error, command, current, controller
+   internals) is recorded.
+
+Rows go to the sinks in blocks of ``block_steps``. The sinks are closed whatever happens, with
+the status of the run, so a failed or interrupted run still leaves complete recordings.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from control.base import Controller
+from twin.drive import Drive
+from twin.errors import ModelError
+from twin.plant import AXES, FeedDrive
+from twin.recorder import Sink, run_columns
+from twin.sensors import Sensor
+from twin.trajectory import Trajectory
+
+CONTROL_PERIOD_S = 2e-4
+"""The paper's sampling time [s]."""
+
+DIVERGENCE_BOUND_M = 1.0
+"""A measured position beyond +-1 m (several times any travel) means the simulation blew up."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a closed-loop run ended.
+
+    Attributes:
+        status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
+        steps: control periods completed and recorded.
+        message: what went wrong (empty when ok).
+    """
+
+    status: str
+    steps: int
+    message: str = ""
+
+
+def physics_substeps(timestep_s: float, period_s: float) -> int:
+    """Physics steps per control period; the period must be an integer multiple of the timestep."""
+    n = round(period_s / timestep_s)
+    if n < 1 or not math.isclose(n * timestep_s, period_s, rel_tol=1e-9, abs_tol=0.0):
+        raise ModelError(f"the control period {period_s * 1e3:g} ms is not an integer multiple of the "
+                         f"model timestep {timestep_s * 1e3:g} ms")
+    return n
+
+
+def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sensor: Sensor,
+                    trajectory: Trajectory, duration_s: float, disturbance_N: Sequence[float],
+                    sinks: Sequence[Sink], info: dict | None = None,
+                    period_s: float = CONTROL_PERIOD_S, block_steps: int = 5000) -> RunResult:
+    """Run the closed loop for ``duration_s`` from the plant's home state.
+
+    Args:
+        plant: the MuJoCo feed drive (reset here).
+        controller: computes force commands [N] (reset here).
+        drive: force command -> current.
+        sensor: plant -> measurement.
+        trajectory: the reference (held at its last point after its end).
+        duration_s: simulated time [s]; round(duration_s/period_s) control periods are run.
+        disturbance_N: constant external disturbance d per axis [N], eq. (3) sign.
+        sinks: receive the recorded rows; always opened and closed.
+        info: description of the run, passed to the sinks.
+        period_s: control period T [s].
+        block_steps: rows per block handed to the sinks.
+    """
+    nsub = physics_substeps(plant.timestep_s, period_s)
+    n_steps = int(round(duration_s / period_s))
+    columns = run_columns(AXES, controller.signal_names)
+
+    plant.reset()
+    controller.reset()
+    drive.reset()
+    sensor.reset()
+    plant.set_disturbance(disturbance_N)
+    for sink in sinks:
+        sink.open(columns, dict(info or {}))
+
+    block = np.empty((block_steps, len(columns)))
+    done = rows = 0
+    status, message = "ok", ""
+
+    def flush() -> None:
+        nonlocal done, rows
+        if rows:
+            for sink in sinks:
+                sink.write(block[:rows])
+        done, rows = done + rows, 0
+
+    try:
+        for start in range(0, n_steps, block_steps):
+            nb = min(block_steps, n_steps - start)
+            t = (start + np.arange(nb)) * period_s
+            ref_pos, ref_vel, ref_acc = (r.T.tolist() for r in trajectory.sample(t))
+            for j in range(nb):
+                x_r, v_r, a_r = ref_pos[j], ref_vel[j], ref_acc[j]
+                pos, vel = sensor.measure(plant)
+                if not all(-DIVERGENCE_BOUND_M < p < DIVERGENCE_BOUND_M for p in pos):
+                    status = "diverged"
+                    message = (f"simulation diverged at t = {t[j]:.4f} s: measured position {pos} m "
+                               f"is beyond +-{DIVERGENCE_BOUND_M:g} m or not a number")
+                    break
+                u = controller.update(x_r, v_r, a_r, pos, vel)
+                current = drive.currents(u)
+                plant.set_current(current)
+                table_pos, table_vel = plant.table_positions(), plant.table_velocities()
+                row = [t[j]]
+                for k in range(len(pos)):
+                    row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k],
+                            x_r[k] - pos[k], x_r[k] - table_pos[k], u[k], current[k])
+                row += controller.signals()
+                block[j] = row
+                rows += 1
+                plant.step(nsub)
+            flush()
+            warnings = plant.warnings()
+            if status == "ok" and warnings:
+                status = "diverged"
+                message = f"simulation unstable before t = {(done * period_s):.4f} s: MuJoCo warning {', '.join(warnings)}"
+            if status != "ok":
+                break
+    except KeyboardInterrupt:
+        flush()
+        status, message = "interrupted", f"interrupted at t = {done * period_s:.4f} s"
+        raise
+    finally:
+        for sink in sinks:
+            sink.close(status)
+    return RunResult(status, done, message)

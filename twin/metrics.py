@@ -1,0 +1,90 @@
+"""Tracking metrics of a run, accumulated block by block (constant memory for long runs)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from twin.recorder import Sink
+
+
+class _Stats:
+    """Running max|x|, mean|x|, RMS(x) and the standard deviation of x (Chan et al. merge)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.max_abs = 0.0
+        self.sum_abs = 0.0
+        self.sum_sq = 0.0
+        self.mean = 0.0
+        self.m2 = 0.0
+
+    def add(self, x: np.ndarray) -> None:
+        if x.size == 0:
+            return
+        nb = x.size
+        mean_b = float(x.mean())
+        m2_b = float(((x - mean_b) ** 2).sum())
+        n = self.n + nb
+        delta = mean_b - self.mean
+        self.mean += delta * nb / n
+        self.m2 += m2_b + delta * delta * self.n * nb / n
+        self.n = n
+        self.max_abs = max(self.max_abs, float(np.abs(x).max()))
+        self.sum_abs += float(np.abs(x).sum())
+        self.sum_sq += float((x * x).sum())
+
+    def mean_abs(self) -> float:
+        return self.sum_abs / self.n if self.n else math.nan
+
+    def rms(self) -> float:
+        return math.sqrt(self.sum_sq / self.n) if self.n else math.nan
+
+    def std(self) -> float:
+        return math.sqrt(self.m2 / self.n) if self.n else math.nan
+
+
+class MetricsSink(Sink):
+    """Per-axis tracking metrics over the whole run.
+
+    For each axis: max|e|, mean|e| and RMS(e) of the measured error (the paper's "Maximum" and
+    "Average" are max|e| and mean|e|), the same of the true carriage error, the standard
+    deviation of the force command u (population std), and the largest |current|.
+
+    Args:
+        axes: axis names.
+    """
+
+    def __init__(self, axes: Sequence[str]):
+        self.axes = tuple(axes)
+
+    def open(self, columns: Sequence[str], info: dict) -> None:
+        super().open(columns, info)
+        self._stats = {(axis, name): _Stats() for axis in self.axes
+                       for name in ("error_m", "table_error_m", "force_cmd_N", "current_A")}
+        self._cols = {key: self.index[f"{key[0]}/{key[1]}"] for key in self._stats}
+
+    def write(self, block: np.ndarray) -> None:
+        for key, stats in self._stats.items():
+            stats.add(block[:, self._cols[key]])
+
+    @property
+    def samples(self) -> int:
+        """Number of control periods accumulated."""
+        return next(iter(self._stats.values())).n
+
+    def result(self) -> dict[str, dict[str, float]]:
+        """Axis name -> metric name -> value (SI units, the names the metrics JSON uses)."""
+        out = {}
+        for axis in self.axes:
+            e, et = self._stats[axis, "error_m"], self._stats[axis, "table_error_m"]
+            u, i = self._stats[axis, "force_cmd_N"], self._stats[axis, "current_A"]
+            out[axis] = {
+                "max_abs_error_m": e.max_abs, "mean_abs_error_m": e.mean_abs(), "rms_error_m": e.rms(),
+                "table_max_abs_error_m": et.max_abs, "table_mean_abs_error_m": et.mean_abs(),
+                "table_rms_error_m": et.rms(),
+                "input_std_N": u.std(), "max_abs_current_A": i.max_abs,
+            }
+        return out

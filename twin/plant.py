@@ -1,0 +1,272 @@
+"""The MuJoCo feed drive: load an MJCF, check the contract, read out and drive the axes.
+
+The contract (docs/model.md) names, for each axis ``i`` in 1, 2: a slide joint ``x{i}`` [m], a
+hinge joint ``rotor{i}`` [rad], a fixed tendon ``screw{i}`` = ``x{i} - p/(2*pi)*rotor{i}`` held by
+a tendon equality of the same name, and a motor ``motor{i}`` on ``rotor{i}`` whose ``ctrl`` is
+the armature current [A] (gear = torque constant [N m/A]) with a ``ctrlrange``.
+
+Everything a controller or an energy model needs about the plant is derived from the compiled
+model, never from the XML text, so an edited mass, damping or frictionloss takes effect
+everywhere without touching code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from twin.errors import ModelError
+
+AXES = ("x1", "x2")
+"""Axis names, in order; they are also the slide joint names."""
+
+DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "feed_drive_xy.xml"
+
+
+@dataclass(frozen=True)
+class AxisParams:
+    """Lumped parameters of one axis, eq. (3), as the compiled model realises them.
+
+    Attributes:
+        name: axis name (``x1`` or ``x2``).
+        lead_m: screw lead p [m/rev].
+        Je: equivalent inertia [N s^2/m] = (4 pi^2 n + m p^2)/p^2, eq. (3).
+        Be: equivalent viscous damping [N s/m] = (4 pi^2 h + c p^2)/p^2, eq. (3).
+        L: Coulomb friction force [N] (slide frictionloss + rotor frictionloss * 2 pi/p).
+        Kmu: force constant [N/A] = 2 pi kt/p, eq. (3).
+        kt: motor torque constant [N m/A] (the actuator gear).
+        current_limit_A: drive current limit (symmetric part of ctrlrange) [A].
+        travel_m: (min, max) of the slide joint range [m], or (-inf, inf) if unlimited.
+    """
+
+    name: str
+    lead_m: float
+    Je: float
+    Be: float
+    L: float
+    Kmu: float
+    kt: float
+    current_limit_A: float
+    travel_m: tuple[float, float]
+
+    @property
+    def force_limit_N(self) -> float:
+        """Largest force the drive can produce, Kmu * current limit [N]."""
+        return self.Kmu * self.current_limit_A
+
+
+def _one_line(exc: Exception) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def load_model(path: str | Path) -> mujoco.MjModel:
+    """Compile an MJCF file; raise :class:`ModelError` with one line if it cannot be loaded."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"{path}: model file not found")
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the XML parser's message
+        raise ModelError(f"{path}: cannot load MJCF: {_one_line(exc)}") from None
+
+
+def _named_id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str, what: str, source: str) -> int:
+    idx = mujoco.mj_name2id(model, obj, name)
+    if idx < 0:
+        raise ModelError(f"{source}: {what} '{name}' is missing (see the model contract in docs/model.md)")
+    return idx
+
+
+@dataclass(frozen=True)
+class _AxisIndex:
+    """Addresses of one axis in the compiled model."""
+
+    slide_qpos: int
+    slide_dof: int
+    rotor_qpos: int
+    rotor_dof: int
+    actuator: int
+    lead_m: float
+
+
+def _check_axis(model: mujoco.MjModel, i: int, source: str) -> _AxisIndex:
+    """Check the contract for axis ``i`` (1-based) and return its addresses."""
+    slide_name, rotor_name = f"x{i}", f"rotor{i}"
+    screw_name, motor_name = f"screw{i}", f"motor{i}"
+    slide = _named_id(model, mujoco.mjtObj.mjOBJ_JOINT, slide_name, "slide joint", source)
+    rotor = _named_id(model, mujoco.mjtObj.mjOBJ_JOINT, rotor_name, "hinge joint", source)
+    for jid, name, kind in ((slide, slide_name, mujoco.mjtJoint.mjJNT_SLIDE),
+                            (rotor, rotor_name, mujoco.mjtJoint.mjJNT_HINGE)):
+        actual = mujoco.mjtJoint(model.jnt_type[jid])
+        if actual != kind:
+            raise ModelError(f"{source}: joint '{name}' must be a {kind.name[6:].lower()} joint, "
+                             f"it is a {actual.name[6:].lower()} joint")
+
+    tendon = _named_id(model, mujoco.mjtObj.mjOBJ_TENDON, screw_name, "fixed tendon", source)
+    adr, num = model.tendon_adr[tendon], model.tendon_num[tendon]
+    types = {int(w) for w in model.wrap_type[adr:adr + num]}
+    coefs = {int(j): float(c) for j, c in zip(model.wrap_objid[adr:adr + num], model.wrap_prm[adr:adr + num])}
+    if types != {int(mujoco.mjtWrap.mjWRAP_JOINT)} or set(coefs) != {slide, rotor}:
+        raise ModelError(f"{source}: tendon '{screw_name}' must be a fixed tendon of exactly the joints "
+                         f"'{slide_name}' and '{rotor_name}'")
+    c_slide, c_rotor = coefs[slide], coefs[rotor]
+    lead = 2.0 * math.pi * abs(c_rotor / c_slide) if c_slide != 0.0 else math.inf
+    if not (math.isfinite(lead) and lead > 0.0) or c_rotor / c_slide > 0.0:
+        raise ModelError(f"{source}: tendon '{screw_name}' gives a lead of {lead:g} m; it must be "
+                         f"x - p/(2*pi)*theta with 0 < p < inf (coef 1 on '{slide_name}', -p/(2*pi) on '{rotor_name}')")
+
+    eq = _named_id(model, mujoco.mjtObj.mjOBJ_EQUALITY, screw_name, "tendon equality", source)
+    if (model.eq_type[eq] != mujoco.mjtEq.mjEQ_TENDON or model.eq_obj1id[eq] != tendon
+            or model.eq_obj2id[eq] != -1 or not model.eq_active0[eq]):
+        raise ModelError(f"{source}: equality '{screw_name}' must be an active tendon equality on tendon "
+                         f"'{screw_name}' alone")
+
+    act = _named_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, motor_name, "actuator", source)
+    if (model.actuator_trntype[act] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_trnid[act, 0] != rotor
+            or model.actuator_dyntype[act] != mujoco.mjtDyn.mjDYN_NONE
+            or model.actuator_gaintype[act] != mujoco.mjtGain.mjGAIN_FIXED
+            or model.actuator_biastype[act] != mujoco.mjtBias.mjBIAS_NONE):
+        raise ModelError(f"{source}: actuator '{motor_name}' must be a <motor> on joint '{rotor_name}'")
+    if model.actuator_gear[act, 0] <= 0.0:
+        raise ModelError(f"{source}: actuator '{motor_name}' needs a positive gear (the torque constant in N m/A)")
+    lo, hi = model.actuator_ctrlrange[act]
+    if not model.actuator_ctrllimited[act] or not (lo < 0.0 < hi):
+        raise ModelError(f"{source}: actuator '{motor_name}' needs a ctrlrange around 0 (the drive current limit in A)")
+
+    return _AxisIndex(slide_qpos=int(model.jnt_qposadr[slide]), slide_dof=int(model.jnt_dofadr[slide]),
+                      rotor_qpos=int(model.jnt_qposadr[rotor]), rotor_dof=int(model.jnt_dofadr[rotor]),
+                      actuator=act, lead_m=lead)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+class FeedDrive:
+    """A compiled feed-drive model and its state, with named read-outs per axis.
+
+    Args:
+        path: MJCF file that meets the contract.
+
+    Raises:
+        ModelError: if the file cannot be loaded or breaks the contract.
+    """
+
+    def __init__(self, path: str | Path = DEFAULT_MODEL):
+        self.path = Path(path)
+        self.model = load_model(self.path)
+        self.sha256 = _sha256(self.path)
+        source = str(self.path)
+        self._index = tuple(_check_axis(self.model, i + 1, source) for i in range(len(AXES)))
+        self.data = mujoco.MjData(self.model)
+        self.params = self._derive_params()
+        self._rotor_qpos = [ix.rotor_qpos for ix in self._index]
+        self._rotor_dof = [ix.rotor_dof for ix in self._index]
+        self._slide_qpos = [ix.slide_qpos for ix in self._index]
+        self._slide_dof = [ix.slide_dof for ix in self._index]
+        self._actuator = [ix.actuator for ix in self._index]
+        self._meters_per_rad = [ix.lead_m / (2.0 * math.pi) for ix in self._index]
+        self.reset()
+
+    @property
+    def timestep_s(self) -> float:
+        """Physics timestep [s]."""
+        return float(self.model.opt.timestep)
+
+    def reset(self) -> None:
+        """Go to the ``home`` keyframe if there is one, else to qpos0; clear applied forces."""
+        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
+        if key >= 0:
+            mujoco.mj_resetDataKeyframe(self.model, self.data, key)
+        else:
+            mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+
+    def _derive_params(self) -> tuple[AxisParams, ...]:
+        """Lumped Je, Be, L, Kmu of each axis from the compiled model, eq. (3).
+
+        Along the screw constraint the generalized velocity is ``qdot = w * xdot`` with
+        ``w = 1`` on the slide and ``2*pi/p`` on the rotor, so the axis sees the inertia
+        ``w' M w`` (rotor inertia reflected by (2 pi/p)^2, armature included), the damping
+        ``sum(damping * w^2)`` and the Coulomb force ``sum(frictionloss * |w|)``.
+        """
+        m, d = self.model, mujoco.MjData(self.model)
+        mujoco.mj_forward(m, d)
+        mass = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, mass)
+        params = []
+        for name, ix in zip(AXES, self._index):
+            w = np.zeros(m.nv)
+            w[ix.slide_dof] = 1.0
+            w[ix.rotor_dof] = 2.0 * math.pi / ix.lead_m
+            lo, hi = m.actuator_ctrlrange[ix.actuator]
+            slide = m.dof_jntid[ix.slide_dof]
+            travel = tuple(m.jnt_range[slide]) if m.jnt_limited[slide] else (-math.inf, math.inf)
+            kt = float(m.actuator_gear[ix.actuator, 0])
+            params.append(AxisParams(
+                name=name, lead_m=ix.lead_m,
+                Je=float(w @ mass @ w),
+                Be=float(np.sum(m.dof_damping * w * w)),
+                L=float(np.sum(m.dof_frictionloss * np.abs(w))),
+                Kmu=kt * 2.0 * math.pi / ix.lead_m, kt=kt,
+                current_limit_A=float(min(-lo, hi)),
+                travel_m=(float(travel[0]), float(travel[1]))))
+        return tuple(params)
+
+    # -- read-outs (Python floats: they are called every control period) --------------------
+
+    def encoder_positions(self) -> list[float]:
+        """Rotary-encoder positions: rotor angle * p/(2*pi) [m], per axis."""
+        qpos = self.data.qpos
+        return [qpos[a] * k for a, k in zip(self._rotor_qpos, self._meters_per_rad)]
+
+    def encoder_velocities(self) -> list[float]:
+        """Rotor angular velocity * p/(2*pi) [m/s], per axis."""
+        qvel = self.data.qvel
+        return [qvel[a] * k for a, k in zip(self._rotor_dof, self._meters_per_rad)]
+
+    def table_positions(self) -> list[float]:
+        """True carriage (slide joint) positions [m], per axis."""
+        qpos = self.data.qpos
+        return [qpos[a] for a in self._slide_qpos]
+
+    def table_velocities(self) -> list[float]:
+        """True carriage velocities [m/s], per axis."""
+        qvel = self.data.qvel
+        return [qvel[a] for a in self._slide_dof]
+
+    def coupling_slip(self) -> list[float]:
+        """Screw coupling violation x - p/(2*pi)*theta [m], per axis (ideally 0)."""
+        return [x - e for x, e in zip(self.table_positions(), self.encoder_positions())]
+
+    # -- inputs ----------------------------------------------------------------------------
+
+    def set_current(self, currents_A) -> None:
+        """Set the armature currents [A] (the motors' ctrl), held until changed."""
+        ctrl = self.data.ctrl
+        for a, i in zip(self._actuator, currents_A):
+            ctrl[a] = i
+
+    def set_disturbance(self, disturbance_N) -> None:
+        """Apply the external disturbance d [N] per axis with the sign of eq. (3).
+
+        ``u = Je*xdd + Be*xd + L*sign(xd) + d``: a positive d opposes a positive drive force,
+        so it enters the slide as the generalized force ``-d``.
+        """
+        qfrc = self.data.qfrc_applied
+        for a, d in zip(self._slide_dof, disturbance_N):
+            qfrc[a] = -d
+
+    def step(self, nstep: int) -> None:
+        """Advance the physics by ``nstep`` timesteps with the inputs held (zero-order hold)."""
+        mujoco.mj_step(self.model, self.data, nstep)
+
+    def warnings(self) -> list[str]:
+        """Names of the MuJoCo warnings raised since the last reset."""
+        return [mujoco.mjtWarning(i).name for i, w in enumerate(self.data.warning) if w.number > 0]

@@ -1,0 +1,174 @@
+"""Run the feed-drive twin: ``python -m twin.run --controller cascade``.
+
+Prints a per-axis summary (errors in um) and optionally writes the metrics as JSON.
+``--describe`` prints the lumped parameters the compiled model realises next to Table 1.
+Every user error ends with one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import mujoco
+
+from control import CONTROLLERS
+from twin.errors import TwinError
+from twin.plant import AXES, DEFAULT_MODEL
+from twin.simulation import DEFAULT_DISTURBANCE_N, RunConfig, Setup, prepare, run
+from twin.trajectory import NAMED
+
+EXIT_USAGE = 2
+"""Exit status of every user error (bad option, file, model, parameter)."""
+EXIT_RUN_FAILED = 1
+"""Exit status of a run that diverged."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (no usage dump)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number of seconds") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive, finite number of seconds, got '{text}'")
+    return value
+
+
+def _forces(text: str) -> tuple[float, ...]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not N or N,N (newtons)") from None
+    if len(values) == 1:
+        values = values * len(AXES)
+    if len(values) != len(AXES) or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"'{text}' must be one force or {len(AXES)} finite forces in N")
+    return values
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m twin.run", description=__doc__.split("\n\n")[0])
+    p.add_argument("--controller", choices=sorted(CONTROLLERS), default="cascade",
+                   help="control law (default: %(default)s)")
+    p.add_argument("--model", type=Path, default=DEFAULT_MODEL, metavar="FILE",
+                   help="MJCF of the plant (default: models/feed_drive_xy.xml)")
+    p.add_argument("--trajectory", default="nominal", metavar="NAME|FILE.csv",
+                   help=f"reference: {', '.join(NAMED)}, or a CSV with columns t,x1,x2[,v1,v2,a1,a2] "
+                        "(default: %(default)s)")
+    p.add_argument("--duration", type=_positive_seconds, default=None, metavar="S",
+                   help="simulated time in s (default: the trajectory's; past its end the reference holds)")
+    p.add_argument("--disturbance", type=_forces, default=DEFAULT_DISTURBANCE_N, metavar="N[,N]",
+                   help="external disturbance d per axis in N, eq. (3) sign (default: 30,30)")
+    p.add_argument("--seed", type=_seed, default=0, metavar="N", help="seed of every random source (default: 0)")
+    p.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="controller parameter file (default: the shipped control/params.toml)")
+    p.add_argument("--metrics-json", type=Path, default=None, metavar="FILE", help="write the metrics as JSON")
+    p.add_argument("--describe", action="store_true",
+                   help="print the model's lumped parameters next to Table 1 and exit")
+    return p
+
+
+def describe(setup: Setup) -> str:
+    """The lumped parameters of the compiled model next to the nominal (Table 1) values."""
+    lines = [f"model {setup.plant.path}  (sha256 {setup.plant.sha256[:12]}, timestep "
+             f"{setup.plant.timestep_s * 1e3:g} ms, integrator {_integrator(setup)})",
+             f"{'axis':<5}{'quantity':<22}{'model':>12}{'Table 1':>12}{'diff':>9}"]
+    for p in setup.plant.params:
+        nominal = setup.params.plant[p.name]
+        for label, unit, model_value, table_value in (
+                ("Je", "N s^2/m", p.Je, nominal.Je), ("Be", "N s/m", p.Be, nominal.Be),
+                ("L", "N", p.L, nominal.L), ("Kmu", "N/A", p.Kmu, nominal.Kmu)):
+            diff = (model_value - table_value) / table_value * 100.0
+            lines.append(f"{p.name:<5}{label + ' [' + unit + ']':<22}{model_value:>12.4f}{table_value:>12.4f}{diff:>+8.2f}%")
+        lines.append(f"{p.name:<5}{'lead [mm]':<22}{p.lead_m * 1e3:>12.4f}")
+        lines.append(f"{p.name:<5}{'kt [N m/A]':<22}{p.kt:>12.5f}")
+        lines.append(f"{p.name:<5}{'current limit [A]':<22}{p.current_limit_A:>12.3f}"
+                     f"   (force limit {p.force_limit_N:.0f} N)")
+        lines.append(f"{p.name:<5}{'travel [mm]':<22}{p.travel_m[0] * 1e3:>12.1f}{p.travel_m[1] * 1e3:>12.1f}")
+    return "\n".join(lines)
+
+
+def _integrator(setup: Setup) -> str:
+    return mujoco.mjtIntegrator(setup.plant.model.opt.integrator).name[6:].lower()
+
+
+def summary(report: dict) -> str:
+    """Per-axis table of the metrics, errors in um."""
+    head = (f"{report['controller']} on '{report['trajectory']}', {report['simulated_s']:.3f} s simulated, "
+            f"d = {', '.join(f'{d:g}' for d in report['disturbance_N'])} N, status {report['status']}")
+    cols = (("max|e| um", "max_abs_error_m", 1e6), ("mean|e| um", "mean_abs_error_m", 1e6),
+            ("rms(e) um", "rms_error_m", 1e6), ("table max um", "table_max_abs_error_m", 1e6),
+            ("table mean um", "table_mean_abs_error_m", 1e6), ("std(u) N", "input_std_N", 1.0),
+            ("max|i| A", "max_abs_current_A", 1.0))
+    lines = [head, "axis" + "".join(f"{c[0]:>15}" for c in cols)]
+    for axis, m in report["axes"].items():
+        lines.append(f"{axis:<4}" + "".join(f"{m[key] * scale:>15.4f}" for _, key, scale in cols))
+    return "\n".join(lines)
+
+
+def write_json_atomic(path: Path, payload: dict) -> None:
+    """Write JSON so that a reader never sees a half-written file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(payload, fh, indent=2, allow_nan=True)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    config = RunConfig(controller=args.controller, model=args.model, trajectory=args.trajectory,
+                       duration_s=args.duration, disturbance_N=args.disturbance, seed=args.seed,
+                       params=args.params)
+    try:
+        setup = prepare(config)
+        if args.describe:
+            print(describe(setup))
+            return 0
+        result, report = run(setup)
+        if args.metrics_json is not None:
+            try:
+                write_json_atomic(args.metrics_json, report)
+            except OSError as exc:
+                raise TwinError(f"{args.metrics_json}: cannot write metrics ({exc.strerror or exc})") from None
+    except TwinError as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    print(summary(report))
+    if result.status != "ok":
+        print(f"{parser.prog}: error: {result.message}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

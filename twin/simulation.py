@@ -1,0 +1,101 @@
+"""One simulated run, from a configuration to its metrics: what the CLI and the scripts call."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from control import ControlParams, make_controller
+from twin.drive import Drive
+from twin.errors import ParameterError
+from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
+from twin.metrics import MetricsSink
+from twin.params import load_params
+from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
+from twin.recorder import Sink
+from twin.sensors import IdealEncoder
+from twin.trajectory import Trajectory, check_within_travel, get_trajectory
+
+DEFAULT_DISTURBANCE_N = (30.0, 30.0)
+"""The paper's simulation disturbance d [N] per axis (section V)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that defines a run; the same config and seed give the same numbers.
+
+    Attributes:
+        controller: controller name (see control.CONTROLLERS).
+        model: MJCF file of the plant.
+        trajectory: a named trajectory or a CSV path.
+        duration_s: simulated time [s]; None runs the trajectory's own duration.
+        disturbance_N: external disturbance d per axis [N], eq. (3) sign.
+        seed: seed of every random source of the run.
+        params: controller parameter file; None uses the shipped control/params.toml.
+    """
+
+    controller: str = "cascade"
+    model: Path = DEFAULT_MODEL
+    trajectory: str = "nominal"
+    duration_s: float | None = None
+    disturbance_N: tuple[float, ...] = DEFAULT_DISTURBANCE_N
+    seed: int = 0
+    params: Path | None = None
+
+
+@dataclass
+class Setup:
+    """The parts of a run, built and checked before anything is simulated."""
+
+    config: RunConfig
+    plant: FeedDrive
+    params: ControlParams
+    trajectory: Trajectory
+    drive: Drive
+    duration_s: float
+
+
+def prepare(config: RunConfig) -> Setup:
+    """Load and check the model, parameters and trajectory of ``config`` (raises TwinError)."""
+    plant = FeedDrive(config.model)
+    params = load_params(config.params)
+    trajectory = get_trajectory(config.trajectory)
+    check_within_travel(trajectory, [p.travel_m for p in plant.params])
+    duration = trajectory.duration_s if config.duration_s is None else config.duration_s
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise ParameterError(f"duration must be a positive number of seconds, got {duration!r}")
+    if len(config.disturbance_N) != len(AXES) or not all(math.isfinite(d) for d in config.disturbance_N):
+        raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {config.disturbance_N!r}")
+    drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params])
+    return Setup(config, plant, params, trajectory, drive, duration)
+
+
+def describe_run(setup: Setup) -> dict:
+    """The run's identity, as written at the top of the metrics JSON and the recordings."""
+    c = setup.config
+    return {
+        "controller": c.controller,
+        "trajectory": setup.trajectory.name,
+        "duration_s": setup.duration_s,
+        "seed": c.seed,
+        "disturbance_N": list(c.disturbance_N),
+        "control_period_s": CONTROL_PERIOD_S,
+        "timestep_s": setup.plant.timestep_s,
+        "model": {"path": str(setup.plant.path), "sha256": setup.plant.sha256},
+        "params": str(c.params) if c.params is not None else "default",
+    }
+
+
+def run(setup: Setup, sinks: Sequence[Sink] = ()) -> tuple[RunResult, dict]:
+    """Simulate ``setup``; return how it ended and the metrics dict (the metrics JSON)."""
+    controller = make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
+                                 dict(zip(AXES, setup.drive.force_limits_N)))
+    info = describe_run(setup)
+    metrics = MetricsSink(AXES)
+    result = run_closed_loop(setup.plant, controller, setup.drive, IdealEncoder(), setup.trajectory,
+                             setup.duration_s, setup.config.disturbance_N, [metrics, *sinks], info)
+    report = {**info, "status": result.status, "message": result.message,
+              "simulated_s": result.steps * CONTROL_PERIOD_S, "axes": metrics.result()}
+    return result, report

@@ -1,0 +1,227 @@
+"""Reference trajectories: the reconstructed paper trajectories and user CSV files.
+
+A trajectory gives, per axis, position [m], velocity [m/s] and acceleration [m/s^2] as smooth
+functions of time on ``[0, duration_s]``; past its end it holds the final position at rest.
+
+The paper's Figs. 3-4 (reference positions and velocities) are not available, so the named
+trajectories are a documented reconstruction (docs/model.md): both axes move, the motion is
+smooth (continuous acceleration), each axis reverses at speed (friction changes sign at non-zero
+acceleration), the peak speed is 100 mm/s (``nominal``) or 200 mm/s (``high-speed``, the same
+path in half the time).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import BPoly, make_interp_spline
+
+from twin.errors import TrajectoryError
+from twin.plant import AXES
+
+Curve = Callable[[np.ndarray], np.ndarray]
+
+CSV_MAX_SPACING_S = 0.01
+"""Largest allowed time step between CSV samples [s]: a CSV is a sampled path (CNC
+interpolators emit points every 1-4 ms), not a list of waypoints."""
+CSV_MIN_SAMPLES = 6
+"""Fewest CSV rows: the quintic spline that supplies missing derivatives needs six."""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A reference for every axis.
+
+    Attributes:
+        name: trajectory name (a named trajectory or the CSV path).
+        duration_s: end of the defined motion [s]; the reference holds its last point after it.
+        position, velocity, acceleration: per axis, a vectorised function of time [s].
+    """
+
+    name: str
+    duration_s: float
+    position: tuple[Curve, ...]
+    velocity: tuple[Curve, ...]
+    acceleration: tuple[Curve, ...]
+
+    def sample(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at times ``t_s``, each shaped (axes, len(t_s))."""
+        t_s = np.asarray(t_s, dtype=float)
+        inside = t_s <= self.duration_s
+        tc = np.clip(t_s, 0.0, self.duration_s)
+        pos = np.array([f(tc) for f in self.position])
+        vel = np.array([np.where(inside, f(tc), 0.0) for f in self.velocity])
+        acc = np.array([np.where(inside, f(tc), 0.0) for f in self.acceleration])
+        return pos, vel, acc
+
+    def extent(self, step_s: float = 1e-3) -> list[tuple[float, float]]:
+        """(min, max) position of each axis over the trajectory [m], sampled every ``step_s``."""
+        n = max(2, int(math.ceil(self.duration_s / step_s)) + 1)
+        pos, _, _ = self.sample(np.linspace(0.0, self.duration_s, n))
+        return [(float(p.min()), float(p.max())) for p in pos]
+
+
+# -- named trajectories -------------------------------------------------------------------
+
+V_NOM = 0.1
+"""Peak speed of the nominal trajectory [m/s]."""
+
+
+def _reversal(x: float, v: float, duration_s: float) -> tuple[float, float, float]:
+    """Knot at the middle of a smooth reversal from +v to -v lasting ``duration_s``.
+
+    The velocity follows ``v*cos(pi*tau/duration)``: at the middle it is 0, the acceleration is
+    ``-pi*v/duration`` and the axis has gone ``v*duration/pi`` past ``x``.
+    """
+    return (x + v * duration_s / math.pi, 0.0, -math.pi * v / duration_s)
+
+
+# Knots (t [s], (x [m], v [m/s], a [m/s^2])) of the nominal trajectory, per axis. Between knots
+# the position is the quintic matching x, v, a at both ends (scipy BPoly.from_derivatives), so the
+# acceleration is continuous. Start-up and stop segments of 0.5 s reach 100 mm/s with a smooth
+# (3*tau^2 - 2*tau^3) velocity ramp, 0.3 m/s^2 peak; reversals take 1.0 s on x1 and 0.5 s on x2.
+_NOMINAL_KNOTS: dict[str, list[tuple[float, tuple[float, float, float]]]] = {
+    "x1": [
+        (0.0, (0.0, 0.0, 0.0)),
+        (0.5, (0.025, V_NOM, 0.0)),
+        (1.5, (0.125, V_NOM, 0.0)),
+        (2.0, _reversal(0.125, V_NOM, 1.0)),
+        (2.5, (0.125, -V_NOM, 0.0)),
+        (3.5, (0.025, -V_NOM, 0.0)),
+        (4.0, (0.0, 0.0, 0.0)),
+    ],
+    "x2": [
+        (0.0, (0.0, 0.0, 0.0)),
+        (0.3, (0.0, 0.0, 0.0)),
+        (0.8, (0.025, V_NOM, 0.0)),
+        (1.3, (0.075, V_NOM, 0.0)),
+        (1.55, _reversal(0.075, V_NOM, 0.5)),
+        (1.8, (0.075, -V_NOM, 0.0)),
+        (2.8, (-0.025, -V_NOM, 0.0)),
+        (3.05, _reversal(-0.025, -V_NOM, 0.5)),
+        (3.3, (-0.025, V_NOM, 0.0)),
+        (3.8, (0.0, 0.0, 0.0)),
+        (4.0, (0.0, 0.0, 0.0)),
+    ],
+}
+
+
+def _from_knots(name: str, knots: dict[str, list[tuple[float, tuple[float, float, float]]]],
+                speed: float) -> Trajectory:
+    """Quintic-Hermite trajectory through ``knots``, traversed ``speed`` times faster."""
+    pos, vel, acc = [], [], []
+    duration = 0.0
+    for axis in AXES:
+        t = np.array([k[0] for k in knots[axis]]) / speed
+        derivs = [[x, v * speed, a * speed**2] for _, (x, v, a) in knots[axis]]
+        p = BPoly.from_derivatives(t, derivs)
+        pos.append(p)
+        vel.append(p.derivative(1))
+        acc.append(p.derivative(2))
+        duration = max(duration, float(t[-1]))
+    return Trajectory(name, duration, tuple(pos), tuple(vel), tuple(acc))
+
+
+NAMED: dict[str, Callable[[], Trajectory]] = {
+    "nominal": lambda: _from_knots("nominal", _NOMINAL_KNOTS, 1.0),
+    "high-speed": lambda: _from_knots("high-speed", _NOMINAL_KNOTS, 2.0),
+}
+"""Named trajectories: ``nominal`` (100 mm/s, 4 s) and ``high-speed`` (200 mm/s, 2 s, same path)."""
+
+
+# -- CSV --------------------------------------------------------------------------------
+
+def _parse_rows(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
+    """Header, values (rows x columns) and the file line number of each row."""
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TrajectoryError(f"{path}: cannot read trajectory file ({getattr(exc, 'strerror', None) or exc})") from None
+    rows = [(n, r) for n, r in enumerate(csv.reader(text.splitlines()), start=1) if any(c.strip() for c in r)]
+    if not rows:
+        raise TrajectoryError(f"{path}: empty trajectory file (expected a header t,x1,x2)")
+    header = [c.strip() for c in rows[0][1]]
+    data = []
+    for lineno, row in rows[1:]:
+        if len(row) != len(header):
+            raise TrajectoryError(f"{path}: line {lineno} has {len(row)} values, the header has {len(header)}")
+        try:
+            values = [float(c) for c in row]
+        except ValueError:
+            raise TrajectoryError(f"{path}: line {lineno} has a value that is not a number: {','.join(row)}") from None
+        bad = [h for h, v in zip(header, values) if not math.isfinite(v)]
+        if bad:
+            raise TrajectoryError(f"{path}: line {lineno}: {bad[0]} is {values[header.index(bad[0])]} (NaN and Inf are not allowed)")
+        data.append(values)
+    return header, np.array(data, dtype=float).reshape(len(data), len(header)), [n for n, _ in rows[1:]]
+
+
+def load_csv(path: str | Path) -> Trajectory:
+    """Load a trajectory from CSV columns ``t,x1,x2`` [s, m], optionally ``v1,v2,a1,a2``.
+
+    Missing velocities and accelerations are the derivatives of a quintic interpolating spline
+    (scipy ``make_interp_spline``, k=5) of the positions (or of the given velocities).
+
+    Raises:
+        TrajectoryError: unreadable or empty file, missing or unknown columns, non-numeric,
+            NaN or Inf values, time not starting at 0 or not strictly increasing, fewer than
+            ``CSV_MIN_SAMPLES`` rows, or samples more than ``CSV_MAX_SPACING_S`` apart.
+    """
+    path = Path(path)
+    header, data, lines = _parse_rows(path)
+    allowed = ["t", *AXES, "v1", "v2", "a1", "a2"]
+    for col in header:
+        if col not in allowed:
+            raise TrajectoryError(f"{path}: unknown column '{col}' (allowed: {','.join(allowed)})")
+    if len(set(header)) != len(header):
+        raise TrajectoryError(f"{path}: a column name appears twice in the header")
+    for col in ("t", *AXES):
+        if col not in header:
+            raise TrajectoryError(f"{path}: missing column '{col}' (need t,x1,x2)")
+    if len(data) < CSV_MIN_SAMPLES:
+        raise TrajectoryError(f"{path}: {len(data)} samples; a trajectory needs at least {CSV_MIN_SAMPLES}")
+    col = {name: data[:, i] for i, name in enumerate(header)}
+    t = col["t"]
+    if t[0] != 0.0:
+        raise TrajectoryError(f"{path}: time must start at 0 s, it starts at {t[0]:g} s")
+    dt = np.diff(t)
+    if np.any(dt <= 0.0):
+        k = int(np.argmax(dt <= 0.0))
+        raise TrajectoryError(f"{path}: time is not strictly increasing at line {lines[k + 1]} "
+                              f"(t = {t[k + 1]:g} s after {t[k]:g} s)")
+    if dt.max() > CSV_MAX_SPACING_S:
+        k = int(np.argmax(dt))
+        raise TrajectoryError(f"{path}: samples {dt[k]:g} s apart at t = {t[k]:g} s; at most "
+                              f"{CSV_MAX_SPACING_S:g} s is allowed (too coarse to follow)")
+
+    pos, vel, acc = [], [], []
+    for i, axis in enumerate(AXES, start=1):
+        p = make_interp_spline(t, col[axis], k=5)
+        v = make_interp_spline(t, col[f"v{i}"], k=5) if f"v{i}" in col else p.derivative(1)
+        a = make_interp_spline(t, col[f"a{i}"], k=5) if f"a{i}" in col else v.derivative(1)
+        pos.append(p)
+        vel.append(v)
+        acc.append(a)
+    return Trajectory(str(path), float(t[-1]), tuple(pos), tuple(vel), tuple(acc))
+
+
+def get_trajectory(spec: str) -> Trajectory:
+    """A named trajectory, or a CSV file when ``spec`` ends in ``.csv``."""
+    if spec in NAMED:
+        return NAMED[spec]()
+    if spec.lower().endswith(".csv"):
+        return load_csv(spec)
+    raise TrajectoryError(f"unknown trajectory '{spec}' (named: {', '.join(NAMED)}; or a FILE.csv)")
+
+
+def check_within_travel(trajectory: Trajectory, travel_m: Sequence[tuple[float, float]]) -> None:
+    """Raise :class:`TrajectoryError` if the trajectory leaves an axis's travel [m]."""
+    for axis, (lo, hi), (tmin, tmax) in zip(AXES, travel_m, trajectory.extent()):
+        if tmin < lo or tmax > hi:
+            raise TrajectoryError(f"{trajectory.name}: axis {axis} goes to [{tmin * 1e3:.3f}, {tmax * 1e3:.3f}] mm, "
+                                  f"beyond its travel [{lo * 1e3:.1f}, {hi * 1e3:.1f}] mm")

@@ -5,5 +5,15 @@ from control.cascade import CascadeAxis, CascadeGains, CascadeTuning
 from control.params import DEFAULT_PARAMS_FILE, ControlParams
 from control.registry import CONTROLLERS, make_controller
 
-__all__ = ["AxisController", "CONTROLLERS", "CascadeAxis", "CascadeGains", "CascadeTuning", "ControlParams",
-           "Controller", "DEFAULT_PARAMS_FILE", "NominalAxis", "make_controller"]
+__all__ = [
+           "CONTROLLERS",
+           "DEFAULT_PARAMS_FILE",
+           "AxisController",
+           "CascadeAxis",
+           "CascadeGains",
+           "CascadeTuning",
+           "ControlParams",
+           "Controller",
+           "NominalAxis",
+           "make_controller",
+]

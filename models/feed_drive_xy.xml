@@ -42,7 +42,8 @@
   Gravity is along -z, normal to both slides, so it does no work on the axes.
 
   To study a plant change, edit a mass, damping, frictionloss or gear here and rerun
-  `python -m twin.run --describe`: the twin derives Je, Be, L and Kmu from the compiled model.
+  the twin with its describe option (python -m twin.run, option describe): it derives Je, Be, L
+  and Kmu from the compiled model.
 -->
 <mujoco model="feed_drive_xy">
   <compiler angle="radian" autolimits="true"/>
@@ -86,7 +87,7 @@
   <worldbody>
     <light name="key" pos="0.6 -0.8 1.6" dir="-0.4 0.5 -1" diffuse="0.7 0.7 0.7" castshadow="true"/>
     <light name="fill" pos="-0.8 0.6 1.2" dir="0.5 -0.4 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
-    <camera name="overview" pos="0.95 -1.05 0.85" xyaxes="0.74 0.67 0 -0.36 0.40 0.84" fovy="45"/>
+    <camera name="overview" pos="0.72 -0.80 0.62" xyaxes="0.74 0.67 0 -0.36 0.40 0.84" fovy="45"/>
     <geom name="floor" type="plane" size="1.5 1.5 0.01" pos="0 0 -0.06" material="floor"/>
 
     <!-- Machine base and the x guideways. -->

@@ -80,7 +80,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
         block_steps: rows per block handed to the sinks.
     """
     nsub = physics_substeps(plant.timestep_s, period_s)
-    n_steps = int(round(duration_s / period_s))
+    n_steps = round(duration_s / period_s)
     columns = run_columns(AXES, controller.signal_names)
 
     plant.reset()
@@ -131,7 +131,8 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
             warnings = plant.warnings()
             if status == "ok" and warnings:
                 status = "diverged"
-                message = f"simulation unstable before t = {(done * period_s):.4f} s: MuJoCo warning {', '.join(warnings)}"
+                message = (f"simulation unstable before t = {(done * period_s):.4f} s: "
+                           f"MuJoCo warning {', '.join(warnings)}")
             if status != "ok":
                 break
     except KeyboardInterrupt:

@@ -46,7 +46,7 @@ class Sink(ABC):
     def write(self, block: np.ndarray) -> None:
         """Receive rows x columns of samples (a view that the loop reuses after the call)."""
 
-    def close(self, status: str) -> None:
+    def close(self, status: str) -> None:  # noqa: B027 - most sinks have nothing to finish
         """Called once at the end, also after a failure; ``status`` says how the run ended."""
 
 

@@ -15,7 +15,7 @@ from twin.plant import FeedDrive
 class Sensor(ABC):
     """Turns the plant state into the measurement a controller sees."""
 
-    def reset(self) -> None:
+    def reset(self) -> None:  # noqa: B027 - a memoryless sensor has nothing to forget
         """Forget any history (filters, previous samples)."""
 
     @abstractmethod

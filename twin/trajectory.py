@@ -61,7 +61,7 @@ class Trajectory:
 
     def extent(self, step_s: float = 1e-3) -> list[tuple[float, float]]:
         """(min, max) position of each axis over the trajectory [m], sampled every ``step_s``."""
-        n = max(2, int(math.ceil(self.duration_s / step_s)) + 1)
+        n = max(2, math.ceil(self.duration_s / step_s) + 1)
         pos, _, _ = self.sample(np.linspace(0.0, self.duration_s, n))
         return [(float(p.min()), float(p.max())) for p in pos]
 
@@ -83,30 +83,31 @@ def _reversal(x: float, v: float, duration_s: float) -> tuple[float, float, floa
 
 # Knots (t [s], (x [m], v [m/s], a [m/s^2])) of the nominal trajectory, per axis. Between knots
 # the position is the quintic matching x, v, a at both ends (scipy BPoly.from_derivatives), so the
-# acceleration is continuous. Start-up and stop segments of 0.5 s reach 100 mm/s with a smooth
-# (3*tau^2 - 2*tau^3) velocity ramp, 0.3 m/s^2 peak; reversals take 1.0 s on x1 and 0.5 s on x2.
+# acceleration is continuous. Start and stop segments of 0.4 s reach 100 mm/s with a smooth
+# (3*tau^2 - 2*tau^3) velocity ramp (0.375 m/s^2 peak); x1 reverses once in 0.8 s at its far end,
+# x2 starts 0.2 s later and reverses twice in 0.4 s (0.785 m/s^2), so the tool traces a loop.
 _NOMINAL_KNOTS: dict[str, list[tuple[float, tuple[float, float, float]]]] = {
     "x1": [
         (0.0, (0.0, 0.0, 0.0)),
-        (0.5, (0.025, V_NOM, 0.0)),
-        (1.5, (0.125, V_NOM, 0.0)),
-        (2.0, _reversal(0.125, V_NOM, 1.0)),
-        (2.5, (0.125, -V_NOM, 0.0)),
-        (3.5, (0.025, -V_NOM, 0.0)),
-        (4.0, (0.0, 0.0, 0.0)),
+        (0.4, (0.02, V_NOM, 0.0)),
+        (0.8, (0.06, V_NOM, 0.0)),
+        (1.2, _reversal(0.06, V_NOM, 0.8)),
+        (1.6, (0.06, -V_NOM, 0.0)),
+        (2.0, (0.02, -V_NOM, 0.0)),
+        (2.4, (0.0, 0.0, 0.0)),
+        (2.6, (0.0, 0.0, 0.0)),
     ],
     "x2": [
         (0.0, (0.0, 0.0, 0.0)),
-        (0.3, (0.0, 0.0, 0.0)),
-        (0.8, (0.025, V_NOM, 0.0)),
-        (1.3, (0.075, V_NOM, 0.0)),
-        (1.55, _reversal(0.075, V_NOM, 0.5)),
-        (1.8, (0.075, -V_NOM, 0.0)),
-        (2.8, (-0.025, -V_NOM, 0.0)),
-        (3.05, _reversal(-0.025, -V_NOM, 0.5)),
-        (3.3, (-0.025, V_NOM, 0.0)),
-        (3.8, (0.0, 0.0, 0.0)),
-        (4.0, (0.0, 0.0, 0.0)),
+        (0.2, (0.0, 0.0, 0.0)),
+        (0.6, (0.02, V_NOM, 0.0)),
+        (0.8, (0.04, V_NOM, 0.0)),
+        (1.0, _reversal(0.04, V_NOM, 0.4)),
+        (1.2, (0.04, -V_NOM, 0.0)),
+        (1.8, (-0.02, -V_NOM, 0.0)),
+        (2.0, _reversal(-0.02, -V_NOM, 0.4)),
+        (2.2, (-0.02, V_NOM, 0.0)),
+        (2.6, (0.0, 0.0, 0.0)),
     ],
 }
 
@@ -131,7 +132,7 @@ NAMED: dict[str, Callable[[], Trajectory]] = {
     "nominal": lambda: _from_knots("nominal", _NOMINAL_KNOTS, 1.0),
     "high-speed": lambda: _from_knots("high-speed", _NOMINAL_KNOTS, 2.0),
 }
-"""Named trajectories: ``nominal`` (100 mm/s, 4 s) and ``high-speed`` (200 mm/s, 2 s, same path)."""
+"""Named trajectories: ``nominal`` (100 mm/s, 2.6 s) and ``high-speed`` (200 mm/s, 1.3 s, same path)."""
 
 
 # -- CSV --------------------------------------------------------------------------------
@@ -141,7 +142,8 @@ def _parse_rows(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryError(f"{path}: cannot read trajectory file ({getattr(exc, 'strerror', None) or exc})") from None
+        reason = getattr(exc, "strerror", None) or exc
+        raise TrajectoryError(f"{path}: cannot read trajectory file ({reason})") from None
     rows = [(n, r) for n, r in enumerate(csv.reader(text.splitlines()), start=1) if any(c.strip() for c in r)]
     if not rows:
         raise TrajectoryError(f"{path}: empty trajectory file (expected a header t,x1,x2)")
@@ -154,9 +156,9 @@ def _parse_rows(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
             values = [float(c) for c in row]
         except ValueError:
             raise TrajectoryError(f"{path}: line {lineno} has a value that is not a number: {','.join(row)}") from None
-        bad = [h for h, v in zip(header, values) if not math.isfinite(v)]
+        bad = [(h, v) for h, v in zip(header, values) if not math.isfinite(v)]
         if bad:
-            raise TrajectoryError(f"{path}: line {lineno}: {bad[0]} is {values[header.index(bad[0])]} (NaN and Inf are not allowed)")
+            raise TrajectoryError(f"{path}: line {lineno}: {bad[0][0]} is {bad[0][1]} (NaN and Inf are not allowed)")
         data.append(values)
     return header, np.array(data, dtype=float).reshape(len(data), len(header)), [n for n, _ in rows[1:]]
 
@@ -194,7 +196,7 @@ def load_csv(path: str | Path) -> Trajectory:
         k = int(np.argmax(dt <= 0.0))
         raise TrajectoryError(f"{path}: time is not strictly increasing at line {lines[k + 1]} "
                               f"(t = {t[k + 1]:g} s after {t[k]:g} s)")
-    if dt.max() > CSV_MAX_SPACING_S:
+    if dt.max() > CSV_MAX_SPACING_S * (1.0 + 1e-9):   # tolerate rounding in printed times
         k = int(np.argmax(dt))
         raise TrajectoryError(f"{path}: samples {dt[k]:g} s apart at t = {t[k]:g} s; at most "
                               f"{CSV_MAX_SPACING_S:g} s is allowed (too coarse to follow)")

@@ -1,0 +1,34 @@
+"""Shared fixtures: the shipped model, MJCF variants and a CLI runner."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from twin.plant import DEFAULT_MODEL, FeedDrive
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="session")
+def plant() -> FeedDrive:
+    return FeedDrive(DEFAULT_MODEL)
+
+
+def model_variant(tmp_path: Path, edit, name: str = "variant.xml") -> Path:
+    """Write a copy of the shipped model after ``edit(root)`` changed its XML tree."""
+    tree = ET.parse(DEFAULT_MODEL)
+    edit(tree.getroot())
+    path = tmp_path / name
+    tree.write(path)
+    return path
+
+
+def run_cli(*args: str, cwd: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run ``python -m twin.run`` in a subprocess, as a user would."""
+    return subprocess.run([sys.executable, "-m", "twin.run", *args], capture_output=True, text=True,
+                          cwd=cwd or REPO, timeout=timeout)

@@ -1,0 +1,105 @@
+"""The command line, run as a user runs it: in a subprocess."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from conftest import model_variant, run_cli
+from test_contract import _rename_joint
+
+AXIS_KEYS = {"max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
+             "table_mean_abs_error_m", "input_std_N"}
+
+
+def test_cascade_run_writes_metrics(tmp_path):
+    out = tmp_path / "m.json"
+    proc = run_cli("--controller", "cascade", "--metrics-json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads(out.read_text())
+    assert metrics["controller"] == "cascade" and metrics["trajectory"] == "nominal"
+    assert metrics["duration_s"] == pytest.approx(2.6) and metrics["status"] == "ok"
+    for axis in ("x1", "x2"):
+        assert AXIS_KEYS <= set(metrics["axes"][axis])
+        assert 0 < metrics["axes"][axis]["max_abs_error_m"] < 5e-6
+    # the summary prints the same numbers in um
+    line = next(ln for ln in proc.stdout.splitlines() if ln.startswith("x1"))
+    assert float(line.split()[1]) == pytest.approx(metrics["axes"]["x1"]["max_abs_error_m"] * 1e6, abs=1e-4)
+
+
+def test_same_command_same_numbers(tmp_path):
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    for out in (a, b):
+        assert run_cli("--duration", "0.5", "--seed", "3", "--metrics-json", str(out)).returncode == 0
+    assert json.loads(a.read_text()) == json.loads(b.read_text())
+
+
+def test_describe_prints_table_1_next_to_the_model():
+    proc = run_cli("--describe")
+    assert proc.returncode == 0, proc.stderr
+    assert "88.0800" in proc.stdout and "97.9000" in proc.stdout and "+0.00%" in proc.stdout
+
+
+def test_duration_longer_than_the_trajectory_holds_the_end(tmp_path):
+    out = tmp_path / "m.json"
+    proc = run_cli("--trajectory", "high-speed", "--duration", "2.0", "--disturbance", "10,20",
+                   "--metrics-json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads(out.read_text())
+    assert metrics["simulated_s"] == pytest.approx(2.0) and metrics["disturbance_N"] == [10.0, 20.0]
+
+
+def test_csv_trajectory(tmp_path):
+    csv = tmp_path / "line.csv"
+    rows = ["t,x1,x2"] + [f"{k * 1e-3:.3f},{0.01 * (k * 1e-3) ** 3:.12g},0" for k in range(501)]
+    csv.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "m.json"
+    proc = run_cli("--trajectory", str(csv), "--metrics-json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(out.read_text())["trajectory"] == str(csv)
+
+
+def _bad_csv(tmp_path):
+    path = tmp_path / "bad.csv"
+    path.write_text("t,x1,x2\n0,0,0\n0.001,nan,0\n")
+    return str(path)
+
+
+def _broken_model(tmp_path):
+    path = tmp_path / "broken.xml"
+    path.write_text("<mujoco><worldbody>")
+    return str(path)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--controller", "pid"], "invalid choice: 'pid'"),
+    (["--duration", "-1"], "must be a positive"),
+    (["--duration", "0"], "must be a positive"),
+    (["--duration", "abc"], "is not a number"),
+    (["--duration", "nan"], "must be a positive"),
+    (["--disturbance", "1,2,3"], "must be one force or 2"),
+    (["--seed", "-4"], "must be >= 0"),
+    (["--bogus"], "unrecognized arguments: --bogus"),
+    (["--trajectory", "spiral"], "unknown trajectory 'spiral'"),
+    (["--model", "/no/such/model.xml"], "model file not found"),
+    (["--model", "{broken}"], "cannot load MJCF"),
+    (["--model", "{renamed}"], "slide joint 'x1' is missing"),
+    (["--trajectory", "{bad_csv}"], "NaN and Inf are not allowed"),
+    (["--params", "/no/such/params.toml"], "cannot read parameter file"),
+])
+def test_errors_are_one_line_with_status_2(tmp_path, args, message):
+    subst = {"{broken}": _broken_model(tmp_path), "{bad_csv}": _bad_csv(tmp_path),
+             "{renamed}": str(model_variant(tmp_path, _rename_joint("x1", "x_axis")))}
+    out = tmp_path / "m.json"
+    proc = run_cli(*[subst.get(a, a) for a in args], "--metrics-json", str(out))
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+def test_trajectory_beyond_travel_is_refused(tmp_path):
+    csv = tmp_path / "far.csv"
+    csv.write_text("t,x1,x2\n" + "".join(f"{k * 1e-3:.3f},{k * 1e-3:.4f},0\n" for k in range(301)))
+    proc = run_cli("--trajectory", str(csv))
+    assert proc.returncode == 2 and "beyond its travel" in proc.stderr

@@ -3,17 +3,23 @@
 from control.base import AxisController, Controller, NominalAxis
 from control.cascade import CascadeAxis, CascadeGains, CascadeTuning
 from control.params import DEFAULT_PARAMS_FILE, ControlParams
-from control.registry import CONTROLLERS, make_controller
+from control.registry import CONTROLLERS, PAPER_CONTROLLERS, make_controller
+from control.smc import Readings, SlidingModeAxis, SMCConstants, SMCGains
 
 __all__ = [
-           "CONTROLLERS",
-           "DEFAULT_PARAMS_FILE",
-           "AxisController",
-           "CascadeAxis",
-           "CascadeGains",
-           "CascadeTuning",
-           "ControlParams",
-           "Controller",
-           "NominalAxis",
-           "make_controller",
+    "CONTROLLERS",
+    "DEFAULT_PARAMS_FILE",
+    "PAPER_CONTROLLERS",
+    "AxisController",
+    "CascadeAxis",
+    "CascadeGains",
+    "CascadeTuning",
+    "ControlParams",
+    "Controller",
+    "NominalAxis",
+    "Readings",
+    "SMCConstants",
+    "SMCGains",
+    "SlidingModeAxis",
+    "make_controller",
 ]

@@ -3,35 +3,58 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from functools import partial
 
 from control.base import Controller
 from control.cascade import CascadeAxis, CascadeGains
 from control.params import ControlParams
+from control.smc import SlidingModeAxis
 
 
-def _cascade(params: ControlParams, period_s: float, force_limits_N: Mapping[str, float]) -> Controller:
-    return Controller("cascade", {
+def _cascade(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
+             preset: str) -> Controller:
+    return Controller(name, {
         axis: CascadeAxis(nom, CascadeGains.tuned(nom, params.cascade), period_s, force_limits_N[axis])
         for axis, nom in params.plant.items()})
 
 
-CONTROLLERS: dict[str, Callable[[ControlParams, float, Mapping[str, float]], Controller]] = {
+def _sliding_mode(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
+                  preset: str, *, adaptive: bool, compensated: bool, raised_lambda: bool = False) -> Controller:
+    gains = params.presets[preset]
+    return Controller(name, {
+        axis: SlidingModeAxis(nom, gains[axis], params.smc, period_s, adaptive=adaptive, compensated=compensated,
+                              raised_lambda=raised_lambda, readings=params.readings)
+        for axis, nom in params.plant.items()})
+
+
+Builder = Callable[[str, ControlParams, float, Mapping[str, float], str], Controller]
+
+CONTROLLERS: dict[str, Builder] = {
+    "asmc": partial(_sliding_mode, adaptive=True, compensated=False),
+    "asmcig": partial(_sliding_mode, adaptive=True, compensated=False, raised_lambda=True),
+    "smcu": partial(_sliding_mode, adaptive=False, compensated=True),
+    "asmcu": partial(_sliding_mode, adaptive=True, compensated=True),
     "cascade": _cascade,
 }
-"""Controller name -> builder(params, period_s, force_limits_N)."""
+"""Controller name -> builder(name, params, period_s, force_limits_N, preset)."""
+
+PAPER_CONTROLLERS = ("asmc", "asmcig", "smcu", "asmcu")
+"""The controllers the paper compares (section V)."""
 
 
 def make_controller(name: str, params: ControlParams, period_s: float,
-                    force_limits_N: Mapping[str, float]) -> Controller:
+                    force_limits_N: Mapping[str, float], preset: str = "sim") -> Controller:
     """Build controller ``name`` for the axes of ``params.plant``.
 
     Args:
         name: one of :data:`CONTROLLERS`.
-        params: nominal plant and tunings.
+        params: nominal plant, tunings, open constants, readings and gain presets.
         period_s: control period T [s].
         force_limits_N: axis name -> largest force the drive delivers [N].
+        preset: which gain table the sliding-mode controllers use (``sim``: Table 2,
+            ``experiment``: Table 3).
 
     Raises:
-        KeyError: for an unknown name (the CLI only offers known ones).
+        KeyError: for an unknown controller or preset (the CLI only offers known ones).
     """
-    return CONTROLLERS[name](params, period_s, force_limits_N)
+    return CONTROLLERS[name](name, params, period_s, force_limits_N, preset)

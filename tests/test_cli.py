@@ -34,6 +34,27 @@ def test_same_command_same_numbers(tmp_path):
     assert json.loads(a.read_text()) == json.loads(b.read_text())
 
 
+def test_main_command_runs_asmcu_in_paper_sim(tmp_path):
+    """`python -m twin.run --controller asmcu` with no other option is the Table 4 scenario."""
+    out = tmp_path / "m.json"
+    proc = run_cli("--controller", "asmcu", "--metrics-json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads(out.read_text())
+    assert (m["controller"], m["scenario"], m["trajectory"], m["preset"], m["sensing"]) == \
+        ("asmcu", "paper-sim", "nominal", "sim", "ideal")
+    assert m["disturbance_N"] == [30.0, 30.0]
+    assert m["readings"] == {"reference_input": "nominal", "switching_factor": 3.0}
+
+
+def test_readings_on_the_command_line(tmp_path):
+    out = tmp_path / "m.json"
+    proc = run_cli("--controller", "smcu", "--duration", "0.3", "--reference-input", "literal",
+                   "--switching-factor", "1", "--preset", "experiment", "--metrics-json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads(out.read_text())
+    assert m["readings"] == {"reference_input": "literal", "switching_factor": 1.0} and m["preset"] == "experiment"
+
+
 def test_describe_prints_table_1_next_to_the_model():
     proc = run_cli("--describe")
     assert proc.returncode == 0, proc.stderr
@@ -86,6 +107,10 @@ def _broken_model(tmp_path):
     (["--model", "{renamed}"], "slide joint 'x1' is missing"),
     (["--trajectory", "{bad_csv}"], "NaN and Inf are not allowed"),
     (["--params", "/no/such/params.toml"], "cannot read parameter file"),
+    (["--scenario", "paper-lab"], "invalid choice: 'paper-lab'"),
+    (["--reference-input", "plant"], "invalid choice: 'plant'"),
+    (["--switching-factor", "2"], "invalid choice: 2.0"),
+    (["--preset", "table9"], "unknown gain preset 'table9'"),
 ])
 def test_errors_are_one_line_with_status_2(tmp_path, args, message):
     subst = {"{broken}": _broken_model(tmp_path), "{bad_csv}": _bad_csv(tmp_path),

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from control import NominalAxis
-from twin.energy import (electrical_energy_J, eq31_coefficients, motion_current_A, motion_energy_J,
-                         motion_power_W)
+from twin.energy import electrical_energy_J, eq31_coefficients, motion_current_A, motion_energy_J, motion_power_W
 from twin.trajectory import get_trajectory
 
 X1 = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76, KE=140.0, Z=10.0, Pf=0.43)

@@ -9,6 +9,17 @@ from twin.errors import ParameterError
 from twin.params import load_params
 
 
+def test_shipped_presets_are_tables_2_and_3():
+    p = load_params()
+    sim, exp = p.presets["sim"], p.presets["experiment"]
+    for axis in ("x1", "x2"):
+        assert (sim[axis].lam, sim[axis].k, sim[axis].alpha, sim[axis].gamma, sim[axis].rho, sim[axis].beta,
+                sim[axis].delta) == (510.0, 1000.0, 10.0, 1.5, 3.0, 5.0, 0.1)
+        assert (exp[axis].lam, exp[axis].alpha, exp[axis].gamma, exp[axis].rho, exp[axis].beta,
+                exp[axis].delta, exp[axis].lam_ig) == (1200.0, 10.0, 1.5, 2.0, 5.0, 0.1, 2000.0)
+    assert p.readings.reference_input == "nominal" and p.readings.switching_factor == 3.0
+
+
 def test_shipped_file_is_table_1():
     p = load_params()
     assert (p.plant["x1"].Je, p.plant["x1"].Be, p.plant["x1"].L, p.plant["x1"].Kmu) == (88.08, 467.2, 45.5, 124.76)
@@ -39,6 +50,16 @@ def _edited(tmp_path, old, new):
     ("[plant.x2]", "[plant.x3]", r"unknown section \[plant.x3\]"),
     ("[cascade]", "[cascades]", r"unknown section \[cascades\]"),
     ("Je = 88.08", "Je = 88.08 +", r"not valid TOML"),
+    ("lambda = 510.0      #", "lambda = -510.0      #", r"\[preset.sim.x1\] lambda must be positive"),
+    ("lambda = 510.0      #", "lamda = 510.0      #", r"\[preset.sim.x1\] unknown key 'lamda'"),
+    ("rho = 3.0           #", "rho = 0.0           #", r"\[preset.sim.x1\] rho must be positive"),
+    ("eps = 3.8147e-4", "eps = 0", r"\[smc\] eps must be positive"),
+    ("xi = 1.3e6", "xi = [1.3e6]", r"\[smc\] xi must be a number"),
+    ('reference_input = "nominal"', 'reference_input = "plant"',
+     r'\[smc\] reference_input must be one of "nominal", "literal"'),
+    ("switching_factor = 3 ", "switching_factor = 2 ", r"\[smc\] switching_factor must be one of 3, 1, got 2"),
+    ("[preset.experiment.x2]", "[preset.experiment.x3]", r"unknown section \[preset.experiment.x3\]"),
+    ("[smc]", "[sliding]", r"unknown section \[sliding\]"),
 ])
 def test_bad_files_name_the_key(tmp_path, old, new, message):
     path = _edited(tmp_path, old, new)

@@ -9,31 +9,70 @@ from pathlib import Path
 from typing import Any
 
 from control import DEFAULT_PARAMS_FILE, CascadeTuning, ControlParams, NominalAxis
+from control.smc import Readings, SMCConstants, SMCGains
 from twin.errors import ParameterError
 from twin.plant import AXES
 
 
-def _section(cls: type, table: Any, where: str, source: str):
-    """Build dataclass ``cls`` from a TOML table: every key known, every value a positive number."""
+def _key(f: dataclasses.Field) -> str:
+    return f.metadata.get("key", f.name)
+
+
+def _value(f: dataclasses.Field, value: Any, where: str, source: str):
+    """Check one value: one of the field's choices, else a positive finite number."""
+    name = _key(f)
+    choices = f.metadata.get("choices")
+    if choices is not None:
+        numeric = all(isinstance(c, float) for c in choices)
+        ok = (not isinstance(value, bool) and isinstance(value, (int, float)) and float(value) in choices) \
+            if numeric else value in choices
+        if not ok:
+            allowed = ", ".join(f"{c:g}" if numeric else f'"{c}"' for c in choices)
+            raise ParameterError(f"{source}: [{where}] {name} must be one of {allowed}, got {value!r}")
+        return float(value) if numeric else value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{source}: [{where}] {name} must be a number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError(f"{source}: [{where}] {name} must be positive and finite, got {value!r}")
+    return float(value)
+
+
+def _table(table: Any, where: str, source: str) -> dict:
     if not isinstance(table, dict):
         raise ParameterError(f"{source}: [{where}] must be a table")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+    return table
+
+
+def _sections(classes: tuple[type, ...], table: Any, where: str, source: str) -> tuple:
+    """Build the dataclasses ``classes`` from one TOML table; every key must belong to one of them."""
+    table = _table(table, where, source)
+    fields = [(cls, f) for cls in classes for f in dataclasses.fields(cls)]
+    known = [_key(f) for _, f in fields]
     for key in table:
-        if key not in fields:
-            raise ParameterError(f"{source}: [{where}] unknown key '{key}' (expected one of: {', '.join(fields)})")
-    values = {}
-    for name, f in fields.items():
-        if name not in table:
-            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-                raise ParameterError(f"{source}: [{where}] missing key '{name}'")
-            continue
-        value = table[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f"{source}: [{where}] {name} must be a number, got {value!r}")
-        if not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"{source}: [{where}] {name} must be positive and finite, got {value!r}")
-        values[name] = float(value)
-    return cls(**values)
+        if key not in known:
+            raise ParameterError(f"{source}: [{where}] unknown key '{key}' (expected one of: {', '.join(known)})")
+    built = []
+    for cls in classes:
+        values = {}
+        for f in dataclasses.fields(cls):
+            if _key(f) in table:
+                values[f.name] = _value(f, table[_key(f)], where, source)
+            elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise ParameterError(f"{source}: [{where}] missing key '{_key(f)}'")
+        built.append(cls(**values))
+    return tuple(built)
+
+
+def _per_axis(cls: type, table: Any, where: str, source: str) -> dict:
+    """``[where.x1]``, ``[where.x2]`` -> axis name -> dataclass."""
+    table = _table(table, where, source)
+    for key in table:
+        if key not in AXES:
+            raise ParameterError(f"{source}: unknown section [{where}.{key}] (axes are {', '.join(AXES)})")
+    for axis in AXES:
+        if axis not in table:
+            raise ParameterError(f"{source}: missing section [{where}.{axis}]")
+    return {axis: _sections((cls,), table[axis], f"{where}.{axis}", source)[0] for axis in AXES}
 
 
 def load_params(path: str | Path | None = None) -> ControlParams:
@@ -53,19 +92,19 @@ def load_params(path: str | Path | None = None) -> ControlParams:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ParameterError(f"{source}: not valid TOML: {exc}") from None
 
-    known = {"plant", "cascade"}
+    known = ("plant", "cascade", "smc", "preset")
     for key in doc:
         if key not in known:
-            raise ParameterError(f"{source}: unknown section [{key}] (expected one of: {', '.join(sorted(known))})")
-    plant = doc.get("plant")
-    if not isinstance(plant, dict):
-        raise ParameterError(f"{source}: missing section [plant] (the nominal Table 1 values per axis)")
-    for key in plant:
-        if key not in AXES:
-            raise ParameterError(f"{source}: unknown section [plant.{key}] (axes are {', '.join(AXES)})")
-    for axis in AXES:
-        if axis not in plant:
-            raise ParameterError(f"{source}: missing section [plant.{axis}]")
+            raise ParameterError(f"{source}: unknown section [{key}] (expected one of: {', '.join(known)})")
+    for key in ("plant", "smc", "preset"):
+        if key not in doc:
+            raise ParameterError(f"{source}: missing section [{key}]")
+    smc, readings = _sections((SMCConstants, Readings), doc["smc"], "smc", source)
+    presets = {name: _per_axis(SMCGains, table, f"preset.{name}", source)
+               for name, table in _table(doc["preset"], "preset", source).items()}
+    if not presets:
+        raise ParameterError(f"{source}: [preset] defines no preset (expected e.g. [preset.sim.x1])")
     return ControlParams(
-        plant={axis: _section(NominalAxis, plant[axis], f"plant.{axis}", source) for axis in AXES},
-        cascade=_section(CascadeTuning, doc.get("cascade", {}), "cascade", source))
+        plant=_per_axis(NominalAxis, doc["plant"], "plant", source),
+        cascade=_sections((CascadeTuning,), doc.get("cascade", {}), "cascade", source)[0],
+        smc=smc, readings=readings, presets=presets)

@@ -1,4 +1,4 @@
-"""Run the feed-drive twin: ``python -m twin.run --controller cascade``.
+"""Run the feed-drive twin: ``python -m twin.run --controller asmcu``.
 
 Prints a per-axis summary (errors in um) and optionally writes the metrics as JSON.
 ``--describe`` prints the lumped parameters the compiled model realises next to Table 1.
@@ -18,9 +18,11 @@ from pathlib import Path
 import mujoco
 
 from control import CONTROLLERS
+from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import TwinError
 from twin.plant import AXES, DEFAULT_MODEL
-from twin.simulation import DEFAULT_DISTURBANCE_N, RunConfig, Setup, prepare, run
+from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
+from twin.simulation import RunConfig, Setup, prepare, run
 from twin.trajectory import NAMED
 
 EXIT_USAGE = 2
@@ -71,17 +73,27 @@ def _seed(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m twin.run", description=__doc__.split("\n\n")[0])
-    p.add_argument("--controller", choices=sorted(CONTROLLERS), default="cascade",
+    p.add_argument("--controller", choices=list(CONTROLLERS), default="asmcu",
                    help="control law (default: %(default)s)")
+    p.add_argument("--scenario", choices=list(SCENARIOS), default=DEFAULT_SCENARIO,
+                   help="; ".join(f"{s.name}: {s.description}" for s in SCENARIOS.values())
+                        + " (default: %(default)s)")
     p.add_argument("--model", type=Path, default=DEFAULT_MODEL, metavar="FILE",
                    help="MJCF of the plant (default: models/feed_drive_xy.xml)")
-    p.add_argument("--trajectory", default="nominal", metavar="NAME|FILE.csv",
+    p.add_argument("--trajectory", default=None, metavar="NAME|FILE.csv",
                    help=f"reference: {', '.join(NAMED)}, or a CSV with columns t,x1,x2[,v1,v2,a1,a2] "
-                        "(default: %(default)s)")
+                        "(default: the scenario's)")
     p.add_argument("--duration", type=_positive_seconds, default=None, metavar="S",
                    help="simulated time in s (default: the trajectory's; past its end the reference holds)")
-    p.add_argument("--disturbance", type=_forces, default=DEFAULT_DISTURBANCE_N, metavar="N[,N]",
-                   help="external disturbance d per axis in N, eq. (3) sign (default: 30,30)")
+    p.add_argument("--disturbance", type=_forces, default=None, metavar="N[,N]",
+                   help="external disturbance d per axis in N, eq. (3) sign (default: the scenario's)")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="gain table of the sliding-mode controllers: sim (Table 2), experiment (Table 3) "
+                        "(default: the scenario's)")
+    p.add_argument("--reference-input", choices=REFERENCE_INPUTS, default=None,
+                   help="reading of the reference model's input, eq. (6) (default: the parameter file's, nominal)")
+    p.add_argument("--switching-factor", type=float, choices=SWITCHING_FACTORS, default=None,
+                   help="reading of eq. (20): 3 as printed, 1 as in the proof (default: the parameter file's, 3)")
     p.add_argument("--seed", type=_seed, default=0, metavar="N", help="seed of every random source (default: 0)")
     p.add_argument("--params", type=Path, default=None, metavar="FILE",
                    help="controller parameter file (default: the shipped control/params.toml)")
@@ -118,8 +130,9 @@ def _integrator(setup: Setup) -> str:
 
 def summary(report: dict) -> str:
     """Per-axis table of the metrics, errors in um."""
-    head = (f"{report['controller']} on '{report['trajectory']}', {report['simulated_s']:.3f} s simulated, "
-            f"d = {', '.join(f'{d:g}' for d in report['disturbance_N'])} N, status {report['status']}")
+    head = (f"{report['controller']} in {report['scenario']} on '{report['trajectory']}', "
+            f"{report['simulated_s']:.3f} s simulated, d = {', '.join(f'{d:g}' for d in report['disturbance_N'])} N, "
+            f"gains {report['preset']}, status {report['status']}")
     cols = (("max|e| um", "max_abs_error_m", 1e6), ("mean|e| um", "mean_abs_error_m", 1e6),
             ("rms(e) um", "rms_error_m", 1e6), ("table max um", "table_max_abs_error_m", 1e6),
             ("table mean um", "table_mean_abs_error_m", 1e6), ("std(u) N", "input_std_N", 1.0),
@@ -147,9 +160,10 @@ def write_json_atomic(path: Path, payload: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    config = RunConfig(controller=args.controller, model=args.model, trajectory=args.trajectory,
-                       duration_s=args.duration, disturbance_N=args.disturbance, seed=args.seed,
-                       params=args.params)
+    config = RunConfig(controller=args.controller, scenario=args.scenario, model=args.model,
+                       trajectory=args.trajectory, duration_s=args.duration, disturbance_N=args.disturbance,
+                       preset=args.preset, reference_input=args.reference_input,
+                       switching_factor=args.switching_factor, seed=args.seed, params=args.params)
     try:
         setup = prepare(config)
         if args.describe:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -15,32 +16,41 @@ from twin.metrics import MetricsSink
 from twin.params import load_params
 from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
 from twin.recorder import Sink
+from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.sensors import IdealEncoder
 from twin.trajectory import Trajectory, check_within_travel, get_trajectory
-
-DEFAULT_DISTURBANCE_N = (30.0, 30.0)
-"""The paper's simulation disturbance d [N] per axis (section V)."""
 
 
 @dataclass(frozen=True)
 class RunConfig:
     """Everything that defines a run; the same config and seed give the same numbers.
 
+    The scenario supplies the trajectory, disturbance and gain preset; a field left at None
+    takes the scenario's value.
+
     Attributes:
         controller: controller name (see control.CONTROLLERS).
+        scenario: scenario name (see twin.scenarios.SCENARIOS).
         model: MJCF file of the plant.
         trajectory: a named trajectory or a CSV path.
         duration_s: simulated time [s]; None runs the trajectory's own duration.
         disturbance_N: external disturbance d per axis [N], eq. (3) sign.
+        preset: gain table of the sliding-mode controllers (``sim``, ``experiment``).
+        reference_input: reading of the reference model's input (``nominal``, ``literal``).
+        switching_factor: reading of eq. (20)'s switching gain (3 or 1).
         seed: seed of every random source of the run.
         params: controller parameter file; None uses the shipped control/params.toml.
     """
 
-    controller: str = "cascade"
+    controller: str = "asmcu"
+    scenario: str = DEFAULT_SCENARIO
     model: Path = DEFAULT_MODEL
-    trajectory: str = "nominal"
+    trajectory: str | None = None
     duration_s: float | None = None
-    disturbance_N: tuple[float, ...] = DEFAULT_DISTURBANCE_N
+    disturbance_N: tuple[float, ...] | None = None
+    preset: str | None = None
+    reference_input: str | None = None
+    switching_factor: float | None = None
     seed: int = 0
     params: Path | None = None
 
@@ -50,26 +60,40 @@ class Setup:
     """The parts of a run, built and checked before anything is simulated."""
 
     config: RunConfig
+    scenario: Scenario
     plant: FeedDrive
     params: ControlParams
+    preset: str
     trajectory: Trajectory
+    disturbance_N: tuple[float, ...]
     drive: Drive
     duration_s: float
 
 
 def prepare(config: RunConfig) -> Setup:
     """Load and check the model, parameters and trajectory of ``config`` (raises TwinError)."""
+    if config.scenario not in SCENARIOS:
+        raise ParameterError(f"unknown scenario '{config.scenario}' (choose from {', '.join(SCENARIOS)})")
+    scenario = SCENARIOS[config.scenario]
     plant = FeedDrive(config.model)
     params = load_params(config.params)
-    trajectory = get_trajectory(config.trajectory)
+    readings = {k: v for k, v in (("reference_input", config.reference_input),
+                                  ("switching_factor", config.switching_factor)) if v is not None}
+    if readings:
+        params = dataclasses.replace(params, readings=dataclasses.replace(params.readings, **readings))
+    preset = config.preset or scenario.preset
+    if preset not in params.presets:
+        raise ParameterError(f"unknown gain preset '{preset}' (the parameter file has {', '.join(params.presets)})")
+    trajectory = get_trajectory(config.trajectory or scenario.trajectory)
     check_within_travel(trajectory, [p.travel_m for p in plant.params])
     duration = trajectory.duration_s if config.duration_s is None else config.duration_s
     if not (math.isfinite(duration) and duration > 0.0):
         raise ParameterError(f"duration must be a positive number of seconds, got {duration!r}")
-    if len(config.disturbance_N) != len(AXES) or not all(math.isfinite(d) for d in config.disturbance_N):
-        raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {config.disturbance_N!r}")
+    disturbance = scenario.disturbance_N if config.disturbance_N is None else tuple(config.disturbance_N)
+    if len(disturbance) != len(AXES) or not all(math.isfinite(d) for d in disturbance):
+        raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {disturbance!r}")
     drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params])
-    return Setup(config, plant, params, trajectory, drive, duration)
+    return Setup(config, scenario, plant, params, preset, trajectory, disturbance, drive, duration)
 
 
 def describe_run(setup: Setup) -> dict:
@@ -77,10 +101,14 @@ def describe_run(setup: Setup) -> dict:
     c = setup.config
     return {
         "controller": c.controller,
+        "scenario": setup.scenario.name,
         "trajectory": setup.trajectory.name,
         "duration_s": setup.duration_s,
         "seed": c.seed,
-        "disturbance_N": list(c.disturbance_N),
+        "disturbance_N": list(setup.disturbance_N),
+        "preset": setup.preset,
+        "readings": dataclasses.asdict(setup.params.readings),
+        "sensing": setup.scenario.sensing,
         "control_period_s": CONTROL_PERIOD_S,
         "timestep_s": setup.plant.timestep_s,
         "model": {"path": str(setup.plant.path), "sha256": setup.plant.sha256},
@@ -91,11 +119,11 @@ def describe_run(setup: Setup) -> dict:
 def run(setup: Setup, sinks: Sequence[Sink] = ()) -> tuple[RunResult, dict]:
     """Simulate ``setup``; return how it ended and the metrics dict (the metrics JSON)."""
     controller = make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
-                                 dict(zip(AXES, setup.drive.force_limits_N)))
+                                 dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
     info = describe_run(setup)
     metrics = MetricsSink(AXES)
     result = run_closed_loop(setup.plant, controller, setup.drive, IdealEncoder(), setup.trajectory,
-                             setup.duration_s, setup.config.disturbance_N, [metrics, *sinks], info)
+                             setup.duration_s, setup.disturbance_N, [metrics, *sinks], info)
     report = {**info, "status": result.status, "message": result.message,
               "simulated_s": result.steps * CONTROL_PERIOD_S, "axes": metrics.result()}
     return result, report

@@ -13,11 +13,9 @@ Writes a Markdown report; every number in it is measured by this run.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from twin.energy import motion_energy_J
@@ -25,16 +23,12 @@ from twin.identify import default_excitation, fit_eq3, open_loop
 from twin.params import load_params
 from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
 from twin.recorder import MemorySink
+from twin.report import DOCS, markdown_table, provenance, write_report
 from twin.simulation import RunConfig, prepare, run
 from twin.trajectory import NAMED
 
 PAPER_TABLE4_ENERGY_J = 20.9
 """Table 4, ASMC: total energy of the paper's (unavailable) simulation trajectory [J]."""
-
-
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
-            *("| " + " | ".join(r) + " |" for r in rows)]
 
 
 def identification(model: Path) -> list[str]:
@@ -50,7 +44,7 @@ def identification(model: Path) -> list[str]:
     return ["## Table 1 by identification", "",
             "Open loop, 4 s of two sines per axis (force through the nominal Kmu, no disturbance),",
             f"least squares of `u = Je*xdd + Be*xd + L*sign(xd)` on the samples moving faster than 2 mm/s ({used}).",
-            "", *_table(["axis", "parameter", "identified", "Table 1", "difference"], rows), ""]
+            "", *markdown_table(["axis", "parameter", "identified", "Table 1", "difference"], rows), ""]
 
 
 def stiction(model: Path) -> list[str]:
@@ -64,7 +58,7 @@ def stiction(model: Path) -> list[str]:
         rows.append([f"{fraction:.2f} L"] + [f"{abs(r.pos_m[-1, i]) * 1e6:.4g} um" for i in range(len(AXES))])
     return ["## Coulomb friction: sticking below breakaway", "",
             "Displacement after 1 s of a constant force, from rest:", "",
-            *_table(["force", *AXES], rows), ""]
+            *markdown_table(["force", *AXES], rows), ""]
 
 
 def closed_loop(model: Path) -> list[str]:
@@ -81,9 +75,9 @@ def closed_loop(model: Path) -> list[str]:
         if result.status != "ok":
             raise SystemExit(f"{name}: run {result.status}: {result.message}")
     return ["## Screw coupling slip", "", "Largest |x - p/(2 pi) theta| over a closed-loop run (cascade):", "",
-            *_table(["trajectory", "axis", "peak speed [mm/s]", "max slip"], slip_rows), "",
+            *markdown_table(["trajectory", "axis", "peak speed [mm/s]", "max slip"], slip_rows), "",
             "## Cascade baseline (d = 30 N, ideal measurement)", "",
-            *_table(["trajectory", "axis", "max abs e [um]", "mean abs e [um]", "RMS e [um]", "std u [N]",
+            *markdown_table(["trajectory", "axis", "max abs e [um]", "mean abs e [um]", "RMS e [um]", "std u [N]",
                      "max abs i [A]"], rows), ""]
 
 
@@ -102,22 +96,19 @@ def trajectories() -> list[str]:
     return ["## Reconstructed trajectories", "",
             f"Eq. (31) energy of each reference motion (Table 1 constants), next to the {PAPER_TABLE4_ENERGY_J} J",
             "of the paper's Table 4 (ASMC), as a plausibility check of the reconstruction:", "",
-            *_table(["trajectory", "axis", "duration [s]", "range [mm]", "peak v [mm/s]", "peak a [m/s^2]",
+            *markdown_table(["trajectory", "axis", "duration [s]", "range [mm]", "peak v [mm/s]", "peak a [m/s^2]",
                      "eq. (31) energy [J]"], rows), ""]
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--model", type=Path, default=DEFAULT_MODEL)
-    p.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "docs" / "model-report.md")
+    p.add_argument("--out", type=Path, default=DOCS / "model-report.md")
     args = p.parse_args(argv)
-    lines = ["# Model report", "",
-             f"Produced by `python scripts/model_report.py` on model `{args.model.name}` with MuJoCo "
-             f"{mujoco.__version__}, Python {platform.python_version()}, {platform.machine()}.", "",
-             *identification(args.model), *stiction(args.model), *closed_loop(args.model), *trajectories()]
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text("\n".join(lines))
-    print("\n".join(lines))
+    write_report(args.out, ["# Model report", "", provenance("python scripts/model_report.py")
+                            + f" Model `{args.model.name}`.", "",
+                            *identification(args.model), *stiction(args.model), *closed_loop(args.model),
+                            *trajectories()])
     return 0
 
 

@@ -24,6 +24,7 @@ def test_block_metrics_equal_whole_run_statistics():
         et = data[:, columns.index(f"{axis}/table_error_m")]
         u = data[:, columns.index(f"{axis}/force_cmd_N")]
         assert m[axis]["max_abs_error_m"] == np.abs(e).max()
+        assert m[axis]["max_abs_error_time_s"] == data[np.argmax(np.abs(e)), 0]
         assert m[axis]["mean_abs_error_m"] == pytest.approx(np.abs(e).mean(), rel=1e-12)
         assert m[axis]["rms_error_m"] == pytest.approx(np.sqrt((e ** 2).mean()), rel=1e-12)
         assert m[axis]["table_mean_abs_error_m"] == pytest.approx(np.abs(et).mean(), rel=1e-12)

@@ -16,12 +16,14 @@ class _Stats:
     def __init__(self) -> None:
         self.n = 0
         self.max_abs = 0.0
+        self.argmax_time = math.nan
         self.sum_abs = 0.0
         self.sum_sq = 0.0
         self.mean = 0.0
         self.m2 = 0.0
 
-    def add(self, x: np.ndarray) -> None:
+    def add(self, x: np.ndarray, t: np.ndarray) -> None:
+        """Accumulate the samples ``x`` taken at times ``t`` [s]."""
         if x.size == 0:
             return
         nb = x.size
@@ -32,8 +34,11 @@ class _Stats:
         self.mean += delta * nb / n
         self.m2 += m2_b + delta * delta * self.n * nb / n
         self.n = n
-        self.max_abs = max(self.max_abs, float(np.abs(x).max()))
-        self.sum_abs += float(np.abs(x).sum())
+        abs_x = np.abs(x)
+        k = int(np.argmax(abs_x))
+        if abs_x[k] > self.max_abs or self.n == nb:
+            self.max_abs, self.argmax_time = float(abs_x[k]), float(t[k])
+        self.sum_abs += float(abs_x.sum())
         self.sum_sq += float((x * x).sum())
 
     def mean_abs(self) -> float:
@@ -49,8 +54,8 @@ class _Stats:
 class MetricsSink(Sink):
     """Per-axis tracking metrics over the whole run.
 
-    For each axis: max|e|, mean|e| and RMS(e) of the measured error (the paper's "Maximum" and
-    "Average" are max|e| and mean|e|), the same of the true carriage error, the standard
+    For each axis: max|e| (and when it happened), mean|e| and RMS(e) of the measured error (the
+    paper's "Maximum" and "Average" are max|e| and mean|e|), the same of the true carriage error, the standard
     deviation of the force command u (population std), and the largest |current|.
 
     Args:
@@ -67,8 +72,9 @@ class MetricsSink(Sink):
         self._cols = {key: self.index[f"{key[0]}/{key[1]}"] for key in self._stats}
 
     def write(self, block: np.ndarray) -> None:
+        t = block[:, self.index["time_s"]]
         for key, stats in self._stats.items():
-            stats.add(block[:, self._cols[key]])
+            stats.add(block[:, self._cols[key]], t)
 
     @property
     def samples(self) -> int:
@@ -82,7 +88,8 @@ class MetricsSink(Sink):
             e, et = self._stats[axis, "error_m"], self._stats[axis, "table_error_m"]
             u, i = self._stats[axis, "force_cmd_N"], self._stats[axis, "current_A"]
             out[axis] = {
-                "max_abs_error_m": e.max_abs, "mean_abs_error_m": e.mean_abs(), "rms_error_m": e.rms(),
+                "max_abs_error_m": e.max_abs, "max_abs_error_time_s": e.argmax_time,
+                "mean_abs_error_m": e.mean_abs(), "rms_error_m": e.rms(),
                 "table_max_abs_error_m": et.max_abs, "table_mean_abs_error_m": et.mean_abs(),
                 "table_rms_error_m": et.rms(),
                 "input_std_N": u.std(), "max_abs_current_A": i.max_abs,

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 from control import ControlParams, make_controller
 from twin.drive import Drive
-from twin.errors import ParameterError
+from twin.errors import ParameterError, SimulationError
 from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
 from twin.metrics import MetricsSink
 from twin.params import load_params
@@ -127,3 +129,18 @@ def run(setup: Setup, sinks: Sequence[Sink] = ()) -> tuple[RunResult, dict]:
     report = {**info, "status": result.status, "message": result.message,
               "simulated_s": result.steps * CONTROL_PERIOD_S, "axes": metrics.result()}
     return result, report
+
+
+def _report(config: RunConfig) -> dict:
+    result, report = run(prepare(config))
+    if result.status != "ok":
+        raise SimulationError(f"{config.controller}: {result.message}")
+    return report
+
+
+def run_many(configs: Sequence[RunConfig], processes: int | None = None) -> list[dict]:
+    """Run independent configurations on all cores (one process each); reports in input order."""
+    if processes == 1 or len(configs) <= 1:
+        return [_report(c) for c in configs]
+    with ProcessPoolExecutor(max_workers=processes or os.cpu_count()) as pool:
+        return list(pool.map(_report, configs))

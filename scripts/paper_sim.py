@@ -1,0 +1,135 @@
+"""Table 4 of the paper in the twin, and the ablation of the paper's ambiguous readings.
+
+Reproduces: Table 4 ("Summary of simulation results": maximum and average tracking error per
+axis for ASMC, SMCU, ASMCU) in the paper-sim scenario (nominal trajectory, d = 30 N, ideal
+measurement, Table 2 gains), with ASMCIG and the cascade baseline beside them, and the ratios
+ASMCU/ASMC and SMCU/ASMC next to the paper's. Then the ablation of the two readings the notes
+mark selectable: the reference model's input (nominal vs literal) and eq. (20)'s switching
+factor (3 vs 1).
+
+    python scripts/paper_sim.py [--out docs/paper-sim.md]
+
+Every number in the output is measured by this run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from twin.report import DOCS, markdown_table, provenance, write_report
+from twin.simulation import RunConfig, run_many
+
+# Table 4 of the paper: max and mean |e| [um] per axis (x1, x2), total energy [J].
+PAPER_TABLE4 = {
+    "asmc": {"max": (2.50, 2.68), "mean": (0.77, 1.13), "energy_J": 20.9},
+    "smcu": {"max": (1.72, 2.45), "mean": (0.11, 0.13), "energy_J": 21.3},
+    "asmcu": {"max": (1.65, 2.44), "mean": (0.11, 0.13), "energy_J": 21.3},
+}
+CONTROLLERS = ("asmc", "asmcig", "smcu", "asmcu", "cascade")
+AXES = ("x1", "x2")
+UM = 1e6
+
+
+def _with_paper(value_um: float, paper: float | None) -> str:
+    return f"{value_um:.3f}" + (f" ({paper:.2f})" if paper is not None else "")
+
+
+def table4(reports: dict[str, dict]) -> list[str]:
+    head = ["controller", "max x1 [um]", "max x2 [um]", "mean x1 [um]", "mean x2 [um]", "std u x1 [N]",
+            "std u x2 [N]"]
+    rows = []
+    for name in CONTROLLERS:
+        axes, paper = reports[name]["axes"], PAPER_TABLE4.get(name)
+        cells = [name]
+        for key, short in (("max_abs_error_m", "max"), ("mean_abs_error_m", "mean")):
+            cells += [_with_paper(axes[a][key] * UM, paper[short][i] if paper else None) for i, a in enumerate(AXES)]
+        cells += [f"{axes[a]['input_std_N']:.2f}" for a in AXES]
+        rows.append(cells)
+    return markdown_table(head, rows)
+
+
+def ratios(reports: dict[str, dict]) -> list[str]:
+    head = ["metric", "axis", "ASMCU/ASMC twin", "ASMCU/ASMC paper", "SMCU/ASMC twin", "SMCU/ASMC paper"]
+    rows = []
+    for key, short in (("mean_abs_error_m", "mean"), ("max_abs_error_m", "max")):
+        for i, axis in enumerate(AXES):
+            asmc = reports["asmc"]["axes"][axis][key]
+            cells = [f"{short} abs e", axis]
+            for name in ("asmcu", "smcu"):
+                cells += [f"{reports[name]['axes'][axis][key] / asmc:.3f}",
+                          f"{PAPER_TABLE4[name][short][i] / PAPER_TABLE4['asmc'][short][i]:.3f}"]
+            rows.append(cells)
+    return markdown_table(head, rows)
+
+
+READINGS = [("nominal", 3.0), ("nominal", 1.0), ("literal", 3.0), ("literal", 1.0)]
+
+
+def ablation(reports: dict[tuple, dict], asmc: dict) -> list[str]:
+    head = ["controller", "reference input", "switching factor", "mean x1 [um]", "mean x2 [um]", "max x1 [um]",
+            "max x2 [um]", "mean / ASMC (x1, x2)"]
+    rows = []
+    for name in ("smcu", "asmcu"):
+        for reading in READINGS:
+            axes = reports[name, *reading]["axes"]
+            rel = ", ".join(f"{axes[a]['mean_abs_error_m'] / asmc['axes'][a]['mean_abs_error_m']:.2f}" for a in AXES)
+            rows.append([name, reading[0], f"{reading[1]:g}",
+                         *(f"{axes[a]['mean_abs_error_m'] * UM:.3f}" for a in AXES),
+                         *(f"{axes[a]['max_abs_error_m'] * UM:.3f}" for a in AXES), rel])
+    return markdown_table(head, rows)
+
+
+def findings(reports: dict[str, dict], ablated: dict[tuple, dict]) -> list[str]:
+    """Sentences stating what the tables show, with the measured figures."""
+    def mean(report, axis):
+        return report["axes"][axis]["mean_abs_error_m"]
+
+    out = []
+    for axis in AXES:
+        lit = mean(ablated["asmcu", "literal", 3.0], axis) / mean(ablated["asmcu", "nominal", 3.0], axis)
+        one = mean(ablated["asmcu", "nominal", 1.0], axis) / mean(ablated["asmcu", "nominal", 3.0], axis)
+        out.append(f"- {axis}: the literal reading multiplies ASMCU's mean error by {lit:.1f}; the proof's "
+                   f"switching factor 1 instead of 3 changes it by a factor {one:.2f}.")
+    when = "; ".join(f"{n} " + ", ".join(f"{reports[n]['axes'][a]['max_abs_error_time_s']:.3f}" for a in AXES)
+                     for n in CONTROLLERS)
+    out.append(f"- Time of the maximum error [s] (x1, x2): {when}. x1 starts moving at 0 s and x2 at 0.2 s.")
+    best_comp = min(("smcu", "asmcu"), key=lambda n: sum(mean(reports[n], a) for a in AXES))
+    out.append(f"- With the default readings, the lower mean error of the two compensated controllers is "
+               f"{best_comp.upper()}'s (the paper has ASMCU slightly ahead).")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", type=Path, default=DOCS / "paper-sim.md")
+    p.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the trajectory's)")
+    args = p.parse_args(argv)
+
+    main_configs = [RunConfig(controller=c, duration_s=args.duration) for c in CONTROLLERS]
+    ablation_keys = [(c, r, f) for c in ("smcu", "asmcu") for r, f in READINGS]
+    ablation_configs = [RunConfig(controller=c, reference_input=r, switching_factor=f, duration_s=args.duration)
+                        for c, r, f in ablation_keys]
+    results = run_many(main_configs + ablation_configs)
+    reports = dict(zip(CONTROLLERS, results[:len(CONTROLLERS)]))
+    ablated = dict(zip(ablation_keys, results[len(CONTROLLERS):]))
+
+    r0 = reports["asmcu"]
+    lines = ["# Table 4 in the twin (paper-sim)", "",
+             provenance("python scripts/paper_sim.py") + " Scenario paper-sim: trajectory "
+             f"`{r0['trajectory']}` ({r0['simulated_s']:.2f} s), d = {r0['disturbance_N']} N, ideal measurement, "
+             "Table 2 gains, the open constants and default readings of `control/params.toml`. "
+             "Twin values, the paper's Table 4 in parentheses; the absolute numbers depend on the reconstructed "
+             "trajectory (see docs/model.md), the ratios are the claims to compare.", "",
+             *table4(reports), "", "## Ratios to ASMC", "", *ratios(reports), "",
+             "## Ablation of the readings", "",
+             "The reference model's input (`--reference-input`) and eq. (20)'s switching factor "
+             "(`--switching-factor`) only matter with the compensator (SMCU, ASMCU).", "",
+             *ablation(ablated, reports["asmc"]), "", "What the tables show:", "", *findings(reports, ablated)]
+    write_report(args.out, lines)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

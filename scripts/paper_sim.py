@@ -38,7 +38,7 @@ def _with_paper(value_um: float, paper: float | None) -> str:
 
 def table4(reports: dict[str, dict]) -> list[str]:
     head = ["controller", "max x1 [um]", "max x2 [um]", "mean x1 [um]", "mean x2 [um]", "std u x1 [N]",
-            "std u x2 [N]"]
+            "std u x2 [N]", "energy [J]", "eq. (31) energy [J]", "no regen. [J]"]
     rows = []
     for name in CONTROLLERS:
         axes, paper = reports[name]["axes"], PAPER_TABLE4.get(name)
@@ -46,6 +46,9 @@ def table4(reports: dict[str, dict]) -> list[str]:
         for key, short in (("max_abs_error_m", "max"), ("mean_abs_error_m", "mean")):
             cells += [_with_paper(axes[a][key] * UM, paper[short][i] if paper else None) for i, a in enumerate(AXES)]
         cells += [f"{axes[a]['input_std_N']:.2f}" for a in AXES]
+        r = reports[name]
+        cells += [f"{r['energy_electrical_J']:.2f}" + (f" ({paper['energy_J']})" if paper else ""),
+                  f"{r['energy_motion_J']:.2f}", f"{r['energy_no_regen_J']:.2f}"]
         rows.append(cells)
     return markdown_table(head, rows)
 
@@ -95,6 +98,10 @@ def findings(reports: dict[str, dict], ablated: dict[tuple, dict]) -> list[str]:
     when = "; ".join(f"{n} " + ", ".join(f"{reports[n]['axes'][a]['max_abs_error_time_s']:.3f}" for a in AXES)
                      for n in CONTROLLERS)
     out.append(f"- Time of the maximum error [s] (x1, x2): {when}. x1 starts moving at 0 s and x2 at 0.2 s.")
+    e = {n: reports[n]["energy_electrical_J"] for n in ("asmc", "smcu", "asmcu")}
+    out.append(f"- Energy: ASMCU / ASMC = {e['asmcu'] / e['asmc']:.4f}, SMCU / ASMC = {e['smcu'] / e['asmc']:.4f} "
+               f"(paper {21.3 / 20.9:.4f} for both); the motion alone needs {reports['asmc']['energy_motion_J']:.2f} J "
+               f"(eq. 31) against the paper's 20.9 J, the reconstructed trajectory being longer at speed.")
     best_comp = min(("smcu", "asmcu"), key=lambda n: sum(mean(reports[n], a) for a in AXES))
     out.append(f"- With the default readings, the lower mean error of the two compensated controllers is "
                f"{best_comp.upper()}'s (the paper has ASMCU slightly ahead).")
@@ -121,7 +128,9 @@ def main(argv: list[str] | None = None) -> int:
              f"`{r0['trajectory']}` ({r0['simulated_s']:.2f} s), d = {r0['disturbance_N']} N, ideal measurement, "
              "Table 2 gains, the open constants and default readings of `control/params.toml`. "
              "Twin values, the paper's Table 4 in parentheses; the absolute numbers depend on the reconstructed "
-             "trajectory (see docs/model.md), the ratios are the claims to compare.", "",
+             "trajectory (see docs/model.md), the ratios are the claims to compare. Energy: both axes, eqs. "
+             "(27)-(28), (30) with the current the drive applied (signed, as the paper); eq. (31): what the motion "
+             "itself needs; no regen.: the electrical energy with braking power discarded.", "",
              *table4(reports), "", "## Ratios to ASMC", "", *ratios(reports), "",
              "## Ablation of the readings", "",
              "The reference model's input (`--reference-input`) and eq. (20)'s switching factor "

@@ -40,7 +40,7 @@ def test_main_command_runs_asmcu_in_paper_sim(tmp_path):
     proc = run_cli("--controller", "asmcu", "--metrics-json", str(out))
     assert proc.returncode == 0, proc.stderr
     m = json.loads(out.read_text())
-    assert (m["controller"], m["scenario"], m["trajectory"], m["preset"], m["sensing"]) == \
+    assert (m["controller"], m["scenario"], m["trajectory"], m["preset"], m["profile"]) == \
         ("asmcu", "paper-sim", "nominal", "sim", "ideal")
     assert m["disturbance_N"] == [30.0, 30.0]
     assert m["readings"] == {"reference_input": "nominal", "switching_factor": 3.0}

@@ -28,3 +28,11 @@ def test_model_report_script(tmp_path):
     _script("model_report.py", "--out", str(out))
     text = out.read_text()
     assert "## Table 1 by identification" in text and "| x2 | Je [N s^2/m] |" in text
+
+
+def test_paper_experiment_script(tmp_path):
+    out = tmp_path / "paper-experiment.md"
+    _script("paper_experiment.py", "--seeds", "2", "--duration", "0.3", "--out", str(out))
+    text = out.read_text()
+    for needle in ("| asmcig |", "(44.3)", "energy, ASMCU / ASMCIG", "One sample of computation delay"):
+        assert needle in text

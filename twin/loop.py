@@ -4,10 +4,10 @@ Every control period T (0.2 ms, the paper's sampling time):
 
 1. the sensor measures the plant at t_k = k*T;
 2. the controller computes the force commands u_k from the reference at t_k and the measurement;
-3. the drive turns u_k into currents, which are held (zero-order hold) while MuJoCo advances
-   T/timestep physics steps;
-4. the row of t_k (reference, measurement, truth, error, command, current, controller
-   internals) is recorded.
+3. the drive turns u_k (or, with a computation delay, an earlier command) into currents, which
+   are held (zero-order hold) while MuJoCo advances T/timestep physics steps;
+4. the row of period k is recorded: reference, measurement and truth at t_k, the table's mean
+   acceleration over the period, error, command, current, controller internals.
 
 Rows go to the sinks in blocks of ``block_steps``. The sinks are closed whatever happens, with
 the status of the run, so a failed or interrupted run still leaves complete recordings.
@@ -116,17 +116,17 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                                f"is beyond +-{DIVERGENCE_BOUND_M:g} m or not a number")
                     break
                 u = controller.update(x_r, v_r, a_r, pos, vel)
-                current = drive.currents(u)
-                plant.set_current(current)
+                current = drive.apply(u, plant)
                 table_pos, table_vel = plant.table_positions(), plant.table_velocities()
+                plant.step(nsub)
+                table_acc = [(v1 - v0) / period_s for v1, v0 in zip(plant.table_velocities(), table_vel)]
                 row = [t[j]]
                 for k in range(len(pos)):
-                    row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k],
+                    row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k], table_acc[k],
                             x_r[k] - pos[k], x_r[k] - table_pos[k], u[k], current[k])
                 row += controller.signals()
                 block[j] = row
                 rows += 1
-                plant.step(nsub)
             flush()
             warnings = plant.warnings()
             if status == "ok" and warnings:

@@ -7,6 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from control.base import NominalAxis
+from twin.energy import electrical_power_W, motion_power_W
 from twin.recorder import Sink
 
 
@@ -58,23 +60,47 @@ class MetricsSink(Sink):
     paper's "Maximum" and "Average" are max|e| and mean|e|), the same of the true carriage error, the standard
     deviation of the force command u (population std), and the largest |current|.
 
+    With the axes' nominal parameters it also integrates the energy of section IV, signed as in
+    the paper (negative power while braking is regeneration), over each control period:
+
+    - ``energy_electrical_J``: eqs. (27)-(28), (30) with the current the drive applied and the
+      table's velocity: ``sqrt(3)*Pf*(I*Z + KE*xd)*I``;
+    - ``energy_no_regen_J``: the same with the power clipped at 0 (a drive with a braking resistor);
+    - ``energy_motion_J``: eq. (31) (corrected C6 term) from the table's velocity and mean
+      acceleration over each period: the energy the motion itself needs (no disturbance, no
+      control effort beyond it).
+
     Args:
         axes: axis names.
+        nominal: axis name -> Table 1 values for the energy model (None: no energy metrics).
+        period_s: control period T [s], the integration step of the energies.
     """
 
-    def __init__(self, axes: Sequence[str]):
+    def __init__(self, axes: Sequence[str], nominal: dict[str, NominalAxis] | None = None, period_s: float = 2e-4):
         self.axes = tuple(axes)
+        self.nominal = nominal
+        self.period_s = period_s
 
     def open(self, columns: Sequence[str], info: dict) -> None:
         super().open(columns, info)
         self._stats = {(axis, name): _Stats() for axis in self.axes
                        for name in ("error_m", "table_error_m", "force_cmd_N", "current_A")}
         self._cols = {key: self.index[f"{key[0]}/{key[1]}"] for key in self._stats}
+        self._energy = {(axis, kind): 0.0 for axis in self.axes for kind in ("motion", "electrical", "no_regen")}
 
     def write(self, block: np.ndarray) -> None:
         t = block[:, self.index["time_s"]]
         for key, stats in self._stats.items():
             stats.add(block[:, self._cols[key]], t)
+        if self.nominal is None:
+            return
+        for axis in self.axes:
+            p = self.nominal[axis]
+            vel, acc = block[:, self.index[f"{axis}/table/vel_m_s"]], block[:, self.index[f"{axis}/table/acc_m_s2"]]
+            power = electrical_power_W(p, block[:, self.index[f"{axis}/current_A"]], vel)
+            self._energy[axis, "electrical"] += float(power.sum()) * self.period_s
+            self._energy[axis, "no_regen"] += float(np.maximum(power, 0.0).sum()) * self.period_s
+            self._energy[axis, "motion"] += float(motion_power_W(p, vel, acc).sum()) * self.period_s
 
     @property
     def samples(self) -> int:
@@ -94,4 +120,14 @@ class MetricsSink(Sink):
                 "table_rms_error_m": et.rms(),
                 "input_std_N": u.std(), "max_abs_current_A": i.max_abs,
             }
+            if self.nominal is not None:
+                out[axis].update({f"energy_{kind}_J": self._energy[axis, kind]
+                                  for kind in ("motion", "electrical", "no_regen")})
         return out
+
+    def energy_totals(self) -> dict[str, float]:
+        """Sum over the axes of each energy [J] (empty without the nominal parameters)."""
+        if self.nominal is None:
+            return {}
+        return {f"energy_{kind}_J": sum(self._energy[axis, kind] for axis in self.axes)
+                for kind in ("motion", "electrical", "no_regen")}

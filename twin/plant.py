@@ -226,6 +226,11 @@ class FeedDrive:
         qpos = self.data.qpos
         return [qpos[a] * k for a, k in zip(self._rotor_qpos, self._meters_per_rad)]
 
+    def rotor_angles(self) -> list[float]:
+        """Rotor angles [rad], per axis."""
+        qpos = self.data.qpos
+        return [qpos[a] for a in self._rotor_qpos]
+
     def encoder_velocities(self) -> list[float]:
         """Rotor angular velocity * p/(2*pi) [m/s], per axis."""
         qvel = self.data.qvel

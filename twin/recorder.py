@@ -16,7 +16,8 @@ import numpy as np
 AXIS_COLUMNS = (
     "ref/pos_m", "ref/vel_m_s", "ref/acc_m_s2",   # reference x_r and its derivatives
     "meas/pos_m", "meas/vel_m_s",                # what the controller sees (encoder)
-    "table/pos_m", "table/vel_m_s",              # true carriage motion
+    "table/pos_m", "table/vel_m_s",              # true carriage motion at t_k
+    "table/acc_m_s2",                            # its mean acceleration over the period [t_k, t_k+1]
     "error_m", "table_error_m",                  # e = x_r - x (measured, true), eq. (4)
     "force_cmd_N", "current_A",                  # controller output u and the applied current i_a
 )

@@ -21,6 +21,7 @@ from control import CONTROLLERS
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import TwinError
 from twin.plant import AXES, DEFAULT_MODEL
+from twin.profiles import PROFILES
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
 from twin.simulation import RunConfig, Setup, prepare, run
 from twin.trajectory import NAMED
@@ -94,6 +95,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reading of the reference model's input, eq. (6) (default: the parameter file's, nominal)")
     p.add_argument("--switching-factor", type=float, choices=SWITCHING_FACTORS, default=None,
                    help="reading of eq. (20): 3 as printed, 1 as in the proof (default: the parameter file's, 3)")
+    p.add_argument("--profile", choices=list(PROFILES), default=None,
+                   help="measurement and drive: ideal (exact encoder, instant current) or realistic "
+                        "(17-bit encoder, differentiated velocity, delay, current loop, noise) "
+                        "(default: the scenario's)")
+    p.add_argument("--delay-steps", type=int, choices=(0, 1), default=None,
+                   help="computation delay: 1 applies the command computed from sample k at k+1 "
+                        "(default: the profile's, 0)")
     p.add_argument("--seed", type=_seed, default=0, metavar="N", help="seed of every random source (default: 0)")
     p.add_argument("--params", type=Path, default=None, metavar="FILE",
                    help="controller parameter file (default: the shipped control/params.toml)")
@@ -136,10 +144,13 @@ def summary(report: dict) -> str:
     cols = (("max|e| um", "max_abs_error_m", 1e6), ("mean|e| um", "mean_abs_error_m", 1e6),
             ("rms(e) um", "rms_error_m", 1e6), ("table max um", "table_max_abs_error_m", 1e6),
             ("table mean um", "table_mean_abs_error_m", 1e6), ("std(u) N", "input_std_N", 1.0),
-            ("max|i| A", "max_abs_current_A", 1.0))
+            ("max|i| A", "max_abs_current_A", 1.0), ("E elec J", "energy_electrical_J", 1.0),
+            ("E eq31 J", "energy_motion_J", 1.0))
     lines = [head, "axis" + "".join(f"{c[0]:>15}" for c in cols)]
     for axis, m in report["axes"].items():
         lines.append(f"{axis:<4}" + "".join(f"{m[key] * scale:>15.4f}" for _, key, scale in cols))
+    lines.append(f"total energy: electrical {report['energy_electrical_J']:.3f} J (without regeneration "
+                 f"{report['energy_no_regen_J']:.3f} J), motion eq. (31) {report['energy_motion_J']:.3f} J")
     return "\n".join(lines)
 
 
@@ -163,7 +174,9 @@ def main(argv: list[str] | None = None) -> int:
     config = RunConfig(controller=args.controller, scenario=args.scenario, model=args.model,
                        trajectory=args.trajectory, duration_s=args.duration, disturbance_N=args.disturbance,
                        preset=args.preset, reference_input=args.reference_input,
-                       switching_factor=args.switching_factor, seed=args.seed, params=args.params)
+                       switching_factor=args.switching_factor, profile=args.profile,
+                       delay_steps=args.delay_steps, seed=args.seed,
+                       params=args.params)
     try:
         setup = prepare(config)
         if args.describe:

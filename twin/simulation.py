@@ -15,11 +15,13 @@ from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
 from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
 from twin.metrics import MetricsSink
+from twin.noise import child_generators
 from twin.params import load_params
 from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
+from twin.profiles import PROFILES, Profile
 from twin.recorder import Sink
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
-from twin.sensors import IdealEncoder
+from twin.sensors import Encoder, Sensor
 from twin.trajectory import Trajectory, check_within_travel, get_trajectory
 
 
@@ -40,6 +42,8 @@ class RunConfig:
         preset: gain table of the sliding-mode controllers (``sim``, ``experiment``).
         reference_input: reading of the reference model's input (``nominal``, ``literal``).
         switching_factor: reading of eq. (20)'s switching gain (3 or 1).
+        profile: measurement and drive profile (``ideal``, ``realistic``).
+        delay_steps: computation delay in control periods, overriding the profile's (0 or 1).
         seed: seed of every random source of the run.
         params: controller parameter file; None uses the shipped control/params.toml.
     """
@@ -53,6 +57,8 @@ class RunConfig:
     preset: str | None = None
     reference_input: str | None = None
     switching_factor: float | None = None
+    profile: str | None = None
+    delay_steps: int | None = None
     seed: int = 0
     params: Path | None = None
 
@@ -68,7 +74,9 @@ class Setup:
     preset: str
     trajectory: Trajectory
     disturbance_N: tuple[float, ...]
+    profile: Profile
     drive: Drive
+    sensor: Sensor
     duration_s: float
 
 
@@ -94,8 +102,19 @@ def prepare(config: RunConfig) -> Setup:
     disturbance = scenario.disturbance_N if config.disturbance_N is None else tuple(config.disturbance_N)
     if len(disturbance) != len(AXES) or not all(math.isfinite(d) for d in disturbance):
         raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {disturbance!r}")
-    drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params])
-    return Setup(config, scenario, plant, params, preset, trajectory, disturbance, drive, duration)
+    profile_name = config.profile or scenario.profile
+    if profile_name not in PROFILES:
+        raise ParameterError(f"unknown profile '{profile_name}' (choose from {', '.join(PROFILES)})")
+    profile = PROFILES[profile_name]
+    if config.delay_steps is not None:
+        if config.delay_steps not in (0, 1):
+            raise ParameterError(f"computation delay must be 0 or 1 control periods, got {config.delay_steps!r}")
+        profile = dataclasses.replace(profile, drive=dataclasses.replace(profile.drive, delay_steps=config.delay_steps))
+    sensor_rng, drive_rng = child_generators(config.seed, 2)
+    drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params],
+                  profile.drive, CONTROL_PERIOD_S, drive_rng)
+    sensor = Encoder(profile.sensing, [p.lead_m for p in plant.params], CONTROL_PERIOD_S, sensor_rng)
+    return Setup(config, scenario, plant, params, preset, trajectory, disturbance, profile, drive, sensor, duration)
 
 
 def describe_run(setup: Setup) -> dict:
@@ -110,7 +129,8 @@ def describe_run(setup: Setup) -> dict:
         "disturbance_N": list(setup.disturbance_N),
         "preset": setup.preset,
         "readings": dataclasses.asdict(setup.params.readings),
-        "sensing": setup.scenario.sensing,
+        "profile": setup.profile.name,
+        "delay_steps": setup.profile.drive.delay_steps,
         "control_period_s": CONTROL_PERIOD_S,
         "timestep_s": setup.plant.timestep_s,
         "model": {"path": str(setup.plant.path), "sha256": setup.plant.sha256},
@@ -123,11 +143,11 @@ def run(setup: Setup, sinks: Sequence[Sink] = ()) -> tuple[RunResult, dict]:
     controller = make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
                                  dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
     info = describe_run(setup)
-    metrics = MetricsSink(AXES)
-    result = run_closed_loop(setup.plant, controller, setup.drive, IdealEncoder(), setup.trajectory,
+    metrics = MetricsSink(AXES, setup.params.plant, CONTROL_PERIOD_S)
+    result = run_closed_loop(setup.plant, controller, setup.drive, setup.sensor, setup.trajectory,
                              setup.duration_s, setup.disturbance_N, [metrics, *sinks], info)
     report = {**info, "status": result.status, "message": result.message,
-              "simulated_s": result.steps * CONTROL_PERIOD_S, "axes": metrics.result()}
+              "simulated_s": result.steps * CONTROL_PERIOD_S, **metrics.energy_totals(), "axes": metrics.result()}
     return result, report
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+
 from conftest import model_variant, run_cli
 from test_contract import _rename_joint
 

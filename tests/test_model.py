@@ -9,9 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from twin.loop import CONTROL_PERIOD_S, physics_substeps
 from twin.params import load_params
-from twin.plant import AXES, FeedDrive
+from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
 
 MODELS = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.xml"))
 

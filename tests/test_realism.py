@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import run_cli
 
+from conftest import run_cli
 from twin.drive import Drive
 from twin.plant import FeedDrive
 from twin.profiles import PROFILES, DriveProfile, SensingProfile

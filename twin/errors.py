@@ -24,3 +24,9 @@ class ParameterError(TwinError):
 
 class SimulationError(TwinError):
     """The simulation became unstable (NaN, MuJoCo warning) during a run."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that a run ends the same clean way (recordings finished)."""
+
+    signal_name = "SIGTERM"

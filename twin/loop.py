@@ -15,7 +15,6 @@ the status of the run, so a failed or interrupted run still leaves complete reco
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -23,17 +22,18 @@ import numpy as np
 
 from control.base import Controller
 from twin.drive import Drive
-from twin.errors import ModelError
-from twin.plant import AXES, FeedDrive
+from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
 from twin.recorder import Sink, run_columns
 from twin.sensors import Sensor
 from twin.trajectory import Trajectory
 
-CONTROL_PERIOD_S = 2e-4
-"""The paper's sampling time [s]."""
-
 DIVERGENCE_BOUND_M = 1.0
 """A measured position beyond +-1 m (several times any travel) means the simulation blew up."""
+TRACKING_ERROR_BOUND_M = 0.01
+"""A tracking error beyond 10 mm (thousands of times what any controller here achieves) means the
+loop is lost: the run stops instead of reporting numbers of a machine crashing into its stops."""
+FORCE_BOUND_N = 1e9
+"""A force command beyond 1 GN, or not a number, means the controller blew up."""
 
 
 @dataclass(frozen=True)
@@ -44,20 +44,26 @@ class RunResult:
         status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
         steps: control periods completed and recorded.
         message: what went wrong (empty when ok).
+        signal: the signal that interrupted the run (``"SIGINT"``, ``"SIGTERM"``), if any.
     """
 
     status: str
     steps: int
     message: str = ""
+    signal: str | None = None
 
 
-def physics_substeps(timestep_s: float, period_s: float) -> int:
-    """Physics steps per control period; the period must be an integer multiple of the timestep."""
-    n = round(period_s / timestep_s)
-    if n < 1 or not math.isclose(n * timestep_s, period_s, rel_tol=1e-9, abs_tol=0.0):
-        raise ModelError(f"the control period {period_s * 1e3:g} ms is not an integer multiple of the "
-                         f"model timestep {timestep_s * 1e3:g} ms")
-    return n
+def _diverged(t: float, pos, x_r, u) -> str | None:
+    """Why this period shows a lost simulation, or None."""
+    for k, (p, r, f) in enumerate(zip(pos, x_r, u)):
+        if not -DIVERGENCE_BOUND_M < p < DIVERGENCE_BOUND_M:
+            return f"measured position of axis {k + 1} is {p:.6g} m (beyond +-{DIVERGENCE_BOUND_M:g} m or not a number)"
+        if not -TRACKING_ERROR_BOUND_M < r - p < TRACKING_ERROR_BOUND_M:
+            return (f"tracking error of axis {k + 1} is {(r - p) * 1e3:.4g} mm "
+                    f"(beyond +-{TRACKING_ERROR_BOUND_M * 1e3:g} mm: the loop is lost)")
+        if not -FORCE_BOUND_N < f < FORCE_BOUND_N:
+            return f"force command of axis {k + 1} is {f:.6g} N (not a number or beyond {FORCE_BOUND_N:g} N)"
+    return None
 
 
 def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sensor: Sensor,
@@ -93,7 +99,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
 
     block = np.empty((block_steps, len(columns)))
     done = rows = 0
-    status, message = "ok", ""
+    status, message, signal_name = "ok", "", None
 
     def flush() -> None:
         nonlocal done, rows
@@ -110,12 +116,11 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
             for j in range(nb):
                 x_r, v_r, a_r = ref_pos[j], ref_vel[j], ref_acc[j]
                 pos, vel = sensor.measure(plant)
-                if not all(-DIVERGENCE_BOUND_M < p < DIVERGENCE_BOUND_M for p in pos):
-                    status = "diverged"
-                    message = (f"simulation diverged at t = {t[j]:.4f} s: measured position {pos} m "
-                               f"is beyond +-{DIVERGENCE_BOUND_M:g} m or not a number")
-                    break
                 u = controller.update(x_r, v_r, a_r, pos, vel)
+                why = _diverged(t[j], pos, x_r, u)
+                if why is not None:
+                    status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
+                    break
                 current = drive.apply(u, plant)
                 table_pos, table_vel = plant.table_positions(), plant.table_velocities()
                 plant.step(nsub)
@@ -135,11 +140,15 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                            f"MuJoCo warning {', '.join(warnings)}")
             if status != "ok":
                 break
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:    # Ctrl-C, or SIGTERM turned into Terminated by the CLI
         flush()
-        status, message = "interrupted", f"interrupted at t = {done * period_s:.4f} s"
-        raise
+        signal_name = getattr(exc, "signal_name", "SIGINT")
+        status, message = "interrupted", f"interrupted by {signal_name} at t = {done * period_s:.4f} s"
+    except ArithmeticError as exc:      # e.g. an overflow inside a control law
+        flush()
+        status = "diverged"
+        message = f"simulation diverged at t = {done * period_s:.4f} s: {type(exc).__name__} ({exc})"
     finally:
         for sink in sinks:
             sink.close(status)
-    return RunResult(status, done, message)
+    return RunResult(status, done, message, signal_name)

@@ -13,6 +13,9 @@ from control.smc import Readings, SMCConstants, SMCGains
 from twin.errors import ParameterError
 from twin.plant import AXES
 
+MAX_COSH_ARGUMENT = 700.0
+"""cosh overflows a double beyond about 710."""
+
 
 def _key(f: dataclasses.Field) -> str:
     return f.metadata.get("key", f.name)
@@ -100,6 +103,9 @@ def load_params(path: str | Path | None = None) -> ControlParams:
         if key not in doc:
             raise ParameterError(f"{source}: missing section [{key}]")
     smc, readings = _sections((SMCConstants, Readings), doc["smc"], "smc", source)
+    if smc.kbar * smc.e_max > MAX_COSH_ARGUMENT:
+        raise ParameterError(f"{source}: [smc] kbar*e_max = {smc.kbar * smc.e_max:g} overflows cosh in eq. (8); "
+                             f"keep it below {MAX_COSH_ARGUMENT:g}")
     presets = {name: _per_axis(SMCGains, table, f"preset.{name}", source)
                for name, table in _table(doc["preset"], "preset", source).items()}
     if not presets:

@@ -25,7 +25,26 @@ from twin.errors import ModelError
 AXES = ("x1", "x2")
 """Axis names, in order; they are also the slide joint names."""
 
-DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "models" / "feed_drive_xy.xml"
+def _default_model() -> Path:
+    """models/feed_drive_xy.xml of the source tree, or the copy a wheel installs as twin/models."""
+    here = Path(__file__).resolve().parent
+    source = here.parent / "models" / "feed_drive_xy.xml"
+    return source if source.is_file() else here / "models" / "feed_drive_xy.xml"
+
+
+DEFAULT_MODEL = _default_model()
+
+CONTROL_PERIOD_S = 2e-4
+"""The paper's sampling time [s]; the model's timestep must divide it."""
+
+
+def physics_substeps(timestep_s: float, period_s: float = CONTROL_PERIOD_S) -> int:
+    """Physics steps per control period; raises ValueError unless the period is a whole number of steps."""
+    n = round(period_s / timestep_s)
+    if n < 1 or not math.isclose(n * timestep_s, period_s, rel_tol=1e-9, abs_tol=0.0):
+        raise ValueError(f"the control period {period_s * 1e3:g} ms is not an integer multiple of the "
+                         f"model timestep {timestep_s * 1e3:g} ms")
+    return n
 
 
 @dataclass(frozen=True)
@@ -164,6 +183,10 @@ class FeedDrive:
         self.sha256 = _sha256(self.path)
         source = str(self.path)
         self._index = tuple(_check_axis(self.model, i + 1, source) for i in range(len(AXES)))
+        try:
+            self.substeps = physics_substeps(float(self.model.opt.timestep))
+        except ValueError as exc:
+            raise ModelError(f"{source}: {exc}") from None
         self.data = mujoco.MjData(self.model)
         self.params = self._derive_params()
         self._rotor_qpos = [ix.rotor_qpos for ix in self._index]

@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
 import tempfile
 from pathlib import Path
@@ -19,7 +20,7 @@ import mujoco
 
 from control import CONTROLLERS
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
-from twin.errors import TwinError
+from twin.errors import Terminated, TwinError
 from twin.plant import AXES, DEFAULT_MODEL
 from twin.profiles import PROFILES
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
@@ -30,10 +31,15 @@ EXIT_USAGE = 2
 """Exit status of every user error (bad option, file, model, parameter)."""
 EXIT_RUN_FAILED = 1
 """Exit status of a run that diverged."""
+EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
+"""Exit status of a run ended by a signal (128 + signal number, as shells report it)."""
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line (no usage dump)."""
+    """argparse, but a usage error is one line (no usage dump) and options are never abbreviated."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, allow_abbrev=False, **kwargs)
 
     def error(self, message: str):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
@@ -154,14 +160,48 @@ def summary(report: dict) -> str:
     return "\n".join(lines)
 
 
+def _finite(value):
+    """JSON has no NaN or Inf: they become null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    return value
+
+
+def check_output_path(path: Path) -> None:
+    """Refuse, before anything runs, an output path that cannot be written (raises TwinError)."""
+    if path.is_dir():
+        raise TwinError(f"{path}: is a directory, not a file")
+    parent = path.parent if str(path.parent) else Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise TwinError(f"{path}: {parent} is not a directory")
+    if parent.exists() and not os.access(parent, os.W_OK):
+        raise TwinError(f"{path}: directory {parent} is not writable")
+
+
 def write_json_atomic(path: Path, payload: dict) -> None:
-    """Write JSON so that a reader never sees a half-written file."""
+    """Write JSON so that a reader never sees a half-written file.
+
+    A regular file is replaced atomically (a temporary file renamed over it, with the usual
+    permissions); anything else that already exists there (a device, a FIFO, a symlink's
+    target) is written in place, never replaced.
+    """
+    text = json.dumps(_finite(payload), indent=2, allow_nan=False) + "\n"
+    if path.exists() and not (path.is_file() and not path.is_symlink()):
+        with path.open("w") as fh:
+            fh.write(text)
+        return
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w") as fh:
-            json.dump(payload, fh, indent=2, allow_nan=True)
-            fh.write("\n")
+            fh.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -177,7 +217,10 @@ def main(argv: list[str] | None = None) -> int:
                        switching_factor=args.switching_factor, profile=args.profile,
                        delay_steps=args.delay_steps, seed=args.seed,
                        params=args.params)
+    previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
+        if args.metrics_json is not None:
+            check_output_path(args.metrics_json)
         setup = prepare(config)
         if args.describe:
             print(describe(setup))
@@ -191,11 +234,23 @@ def main(argv: list[str] | None = None) -> int:
     except TwinError as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt as exc:    # a signal outside the loop (while loading): nothing ran
+        print(f"{parser.prog}: interrupted by {getattr(exc, 'signal_name', 'SIGINT')} before the run", file=sys.stderr)
+        return EXIT_SIGNAL[getattr(exc, "signal_name", "SIGINT")]
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
     print(summary(report))
+    if result.status == "interrupted":
+        print(f"{parser.prog}: {result.message}", file=sys.stderr)
+        return EXIT_SIGNAL[result.signal or "SIGINT"]
     if result.status != "ok":
         print(f"{parser.prog}: error: {result.message}", file=sys.stderr)
         return EXIT_RUN_FAILED
     return 0
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
 
 
 if __name__ == "__main__":

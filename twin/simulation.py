@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import os
 from collections.abc import Sequence
@@ -10,7 +11,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from control import ControlParams, make_controller
+from control import DEFAULT_PARAMS_FILE, ControlParams, make_controller
 from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
 from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
@@ -71,6 +72,7 @@ class Setup:
     scenario: Scenario
     plant: FeedDrive
     params: ControlParams
+    params_path: Path
     preset: str
     trajectory: Trajectory
     disturbance_N: tuple[float, ...]
@@ -97,8 +99,9 @@ def prepare(config: RunConfig) -> Setup:
     trajectory = get_trajectory(config.trajectory or scenario.trajectory)
     check_within_travel(trajectory, [p.travel_m for p in plant.params])
     duration = trajectory.duration_s if config.duration_s is None else config.duration_s
-    if not (math.isfinite(duration) and duration > 0.0):
-        raise ParameterError(f"duration must be a positive number of seconds, got {duration!r}")
+    if not (math.isfinite(duration) and duration >= CONTROL_PERIOD_S):
+        raise ParameterError(f"duration must be at least one control period ({CONTROL_PERIOD_S * 1e3:g} ms), "
+                             f"got {duration!r} s")
     disturbance = scenario.disturbance_N if config.disturbance_N is None else tuple(config.disturbance_N)
     if len(disturbance) != len(AXES) or not all(math.isfinite(d) for d in disturbance):
         raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {disturbance!r}")
@@ -114,7 +117,8 @@ def prepare(config: RunConfig) -> Setup:
     drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params],
                   profile.drive, CONTROL_PERIOD_S, drive_rng)
     sensor = Encoder(profile.sensing, [p.lead_m for p in plant.params], CONTROL_PERIOD_S, sensor_rng)
-    return Setup(config, scenario, plant, params, preset, trajectory, disturbance, profile, drive, sensor, duration)
+    return Setup(config, scenario, plant, params, config.params or DEFAULT_PARAMS_FILE, preset, trajectory,
+                 disturbance, profile, drive, sensor, duration)
 
 
 def describe_run(setup: Setup) -> dict:
@@ -134,7 +138,8 @@ def describe_run(setup: Setup) -> dict:
         "control_period_s": CONTROL_PERIOD_S,
         "timestep_s": setup.plant.timestep_s,
         "model": {"path": str(setup.plant.path), "sha256": setup.plant.sha256},
-        "params": str(c.params) if c.params is not None else "default",
+        "params": {"path": str(setup.params_path),
+                   "sha256": hashlib.sha256(setup.params_path.read_bytes()).hexdigest()},
     }
 
 

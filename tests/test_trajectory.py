@@ -128,3 +128,38 @@ def test_travel_check(tmp_path):
     check_within_travel(tr, [(-0.2, 0.2), (-0.15, 0.15)])
     with pytest.raises(TrajectoryError, match=r"axis x1 goes to .* beyond its travel"):
         check_within_travel(tr, [(-0.2, 0.05), (-0.15, 0.15)])
+
+
+def _circle_csv(tmp_path, rounding_m):
+    """A 40 mm circle at 100 mm/s sampled every 1 ms, rounded to ``rounding_m`` as a CAM export would."""
+    r, w = 0.04, 0.1 / 0.04
+    t = np.arange(0.0, 2 * np.pi / w, 1e-3)
+    x1, x2 = r * np.sin(w * t), r * (1 - np.cos(w * t))
+    lines = ["t,x1,x2"] + [f"{a:.6f},{round(b / rounding_m) * rounding_m:.9f},{round(c / rounding_m) * rounding_m:.9f}"
+                           for a, b, c in zip(t, x1, x2)]
+    return _write(tmp_path, "\n".join(lines), "circle.csv"), r * w * w
+
+
+def test_csv_rounding_does_not_turn_into_acceleration_spikes(tmp_path):
+    """A path rounded to 1 um keeps its true acceleration (r*w^2) within 5 %: the fit smooths."""
+    path, peak = _circle_csv(tmp_path, 1e-6)
+    tr = load_csv(path)
+    _, _, acc = tr.sample(np.linspace(0.05, tr.duration_s - 0.05, 3000))
+    assert np.abs(acc).max() == pytest.approx(peak, rel=0.05)
+
+
+def test_csv_with_a_byte_order_mark(tmp_path):
+    path, _ = _sampled_csv(tmp_path)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    assert load_csv(path).duration_s == pytest.approx(1.0)
+
+
+def test_infeasible_reference_is_refused(tmp_path):
+    """A 10 mm step asks for far more force than the drive has: refused with the force it needs."""
+    from twin.plant import FeedDrive
+    from twin.trajectory import check_feasible
+    rows = ["t,x1,x2"] + [f"{k * 1e-3:.3f},{0.01 if k >= 100 else 0.0},0" for k in range(200)]
+    path = _write(tmp_path, "\n".join(rows))
+    with pytest.raises(TrajectoryError, match=r"axis x1 needs \d+ N at t = .* beyond the 1248 N its drive delivers"):
+        check_feasible(load_csv(path), FeedDrive().params, (30.0, 30.0))
+    check_feasible(get_trajectory("high-speed"), FeedDrive().params, (30.0, 30.0))

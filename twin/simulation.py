@@ -23,7 +23,7 @@ from twin.profiles import PROFILES, Profile
 from twin.recorder import Sink
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.sensors import Encoder, Sensor
-from twin.trajectory import Trajectory, check_within_travel, get_trajectory
+from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,7 @@ def prepare(config: RunConfig) -> Setup:
     disturbance = scenario.disturbance_N if config.disturbance_N is None else tuple(config.disturbance_N)
     if len(disturbance) != len(AXES) or not all(math.isfinite(d) for d in disturbance):
         raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {disturbance!r}")
+    check_feasible(trajectory, plant.params, disturbance)
     profile_name = config.profile or scenario.profile
     if profile_name not in PROFILES:
         raise ParameterError(f"unknown profile '{profile_name}' (choose from {', '.join(PROFILES)})")

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import BPoly, make_interp_spline
+from scipy.interpolate import BPoly, make_lsq_spline
 
 from twin.errors import TrajectoryError
 from twin.plant import AXES
@@ -31,6 +31,11 @@ CSV_MAX_SPACING_S = 0.01
 interpolators emit points every 1-4 ms), not a list of waypoints."""
 CSV_MIN_SAMPLES = 6
 """Fewest CSV rows: the quintic spline that supplies missing derivatives needs six."""
+FIT_KNOT_SPACING_S = 0.01
+"""Knot spacing of the least-squares quintic spline fitted to CSV columns [s] (at least six
+samples per knot interval): exact for smooth paths, it averages out rounding of the samples
+(a path rounded to 1 um keeps its accelerations within a few percent instead of gaining
+spikes ten times the true value, as an interpolating spline does)."""
 
 
 @dataclass(frozen=True)
@@ -140,7 +145,7 @@ NAMED: dict[str, Callable[[], Trajectory]] = {
 def _parse_rows(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     """Header, values (rows x columns) and the file line number of each row."""
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")   # tolerate the byte-order mark spreadsheets write
     except (OSError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or exc
         raise TrajectoryError(f"{path}: cannot read trajectory file ({reason})") from None
@@ -163,11 +168,21 @@ def _parse_rows(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
     return header, np.array(data, dtype=float).reshape(len(data), len(header)), [n for n, _ in rows[1:]]
 
 
+def smooth_fit(t: np.ndarray, y: np.ndarray):
+    """Least-squares quintic spline of samples ``y(t)`` (scipy ``make_lsq_spline``, k=5) with
+    knots every max(FIT_KNOT_SPACING_S, 6 sample spacings)."""
+    spacing = max(FIT_KNOT_SPACING_S, 6.0 * float(np.max(np.diff(t))))
+    intervals = max(1, round((t[-1] - t[0]) / spacing))
+    inner = np.linspace(t[0], t[-1], intervals + 1)[1:-1]
+    knots = np.r_[[t[0]] * 6, inner, [t[-1]] * 6]
+    return make_lsq_spline(t, y, knots, k=5)
+
+
 def load_csv(path: str | Path) -> Trajectory:
     """Load a trajectory from CSV columns ``t,x1,x2`` [s, m], optionally ``v1,v2,a1,a2``.
 
-    Missing velocities and accelerations are the derivatives of a quintic interpolating spline
-    (scipy ``make_interp_spline``, k=5) of the positions (or of the given velocities).
+    Every column is represented by a smooth fit (:func:`smooth_fit`); missing velocities and
+    accelerations are the derivatives of the fit of the positions (or of the given velocities).
 
     Raises:
         TrajectoryError: unreadable or empty file, missing or unknown columns, non-numeric,
@@ -203,9 +218,9 @@ def load_csv(path: str | Path) -> Trajectory:
 
     pos, vel, acc = [], [], []
     for i, axis in enumerate(AXES, start=1):
-        p = make_interp_spline(t, col[axis], k=5)
-        v = make_interp_spline(t, col[f"v{i}"], k=5) if f"v{i}" in col else p.derivative(1)
-        a = make_interp_spline(t, col[f"a{i}"], k=5) if f"a{i}" in col else v.derivative(1)
+        p = smooth_fit(t, col[axis])
+        v = smooth_fit(t, col[f"v{i}"]) if f"v{i}" in col else p.derivative(1)
+        a = smooth_fit(t, col[f"a{i}"]) if f"a{i}" in col else v.derivative(1)
         pos.append(p)
         vel.append(v)
         acc.append(a)
@@ -219,6 +234,24 @@ def get_trajectory(spec: str) -> Trajectory:
     if spec.lower().endswith(".csv"):
         return load_csv(spec)
     raise TrajectoryError(f"unknown trajectory '{spec}' (named: {', '.join(NAMED)}; or a FILE.csv)")
+
+
+def check_feasible(trajectory: Trajectory, axes, disturbance_N: Sequence[float], step_s: float = 1e-3) -> None:
+    """Raise :class:`TrajectoryError` if an axis would need more force than its drive delivers.
+
+    The force eq. (3) asks for, ``Je*a + Be*v + L*sign(v) + d``, with the plant's own lumped
+    parameters (``axes``: twin.plant.AxisParams), against the drive's ``Kmu * current limit``.
+    """
+    n = max(2, math.ceil(trajectory.duration_s / step_s) + 1)
+    t = np.linspace(0.0, trajectory.duration_s, n)
+    _, vel, acc = trajectory.sample(t)
+    for i, (p, d) in enumerate(zip(axes, disturbance_N)):
+        force = np.abs(p.Je * acc[i] + p.Be * vel[i] + p.L * np.sign(vel[i]) + d)
+        k = int(np.argmax(force))
+        if force[k] > p.force_limit_N:
+            raise TrajectoryError(f"{trajectory.name}: axis {p.name} needs {force[k]:.0f} N at t = {t[k]:.3f} s "
+                                  f"(Je*a + Be*v + L*sign(v) + d), beyond the {p.force_limit_N:.0f} N "
+                                  "its drive delivers")
 
 
 def check_within_travel(trajectory: Trajectory, travel_m: Sequence[tuple[float, float]]) -> None:

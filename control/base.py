@@ -22,18 +22,12 @@ class NominalAxis:
         Be: equivalent viscous damping [N s/m].
         L: Coulomb friction force [N].
         Kmu: force constant [N/A] (the drive converts u to current with it).
-        KE: back-EMF coefficient [V s/m] (energy model, eq. 30).
-        Z: motor impedance [ohm] (energy model, eq. 30).
-        Pf: power factor (energy model, eq. 27).
     """
 
     Je: float
     Be: float
     L: float
     Kmu: float
-    KE: float
-    Z: float
-    Pf: float
 
 
 class AxisController(ABC):

@@ -30,6 +30,10 @@
   reflected by R ~ 3.9e5, so the larger motor of axis 2 (Kmu2 > Kmu1 in Table 1) outweighs the
   19.5 kg that axis 1 carries: 1.433e-4*R + 31.5 = 88.08 < 2.176e-4*R + 12.0 = 97.90.
 
+  Motor electrical data (custom numerics, for the energy model of eqs. 27-31): the back-EMF
+  constant ke [V s/rad] with KE = ke*2*pi/p [V s/m] of Table 1, the impedance Z [ohm] and the
+  power factor Pf: ke1 = 140*p/(2*pi) = 0.2228169203, ke2 = 200*p/(2*pi) = 0.3183098862.
+
   Drive current limit (ctrlrange): +-10 A on both axes, the peak current of a 400 W / 750 W
   class servo amplifier (about three times rated): peak force Kmu*10 A = 1248 N and 2002 N.
 
@@ -174,6 +178,15 @@
     <motor name="motor1" joint="rotor1" gear="0.19856170700144865" ctrlrange="-10 10"/>
     <motor name="motor2" joint="rotor2" gear="0.31866002705859287" ctrlrange="-10 10"/>
   </actuator>
+
+  <custom>
+    <numeric name="motor1_back_emf_V_s_per_rad" data="0.2228169203286535"/>
+    <numeric name="motor1_impedance_ohm" data="10.0"/>
+    <numeric name="motor1_power_factor" data="0.43"/>
+    <numeric name="motor2_back_emf_V_s_per_rad" data="0.3183098861837907"/>
+    <numeric name="motor2_impedance_ohm" data="15.0"/>
+    <numeric name="motor2_power_factor" data="0.45"/>
+  </custom>
 
   <keyframe>
     <key name="home" qpos="0 0 0 0"/>

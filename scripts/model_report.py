@@ -81,20 +81,21 @@ def closed_loop(model: Path) -> list[str]:
                      "max abs i [A]"], rows), ""]
 
 
-def trajectories() -> list[str]:
-    nominal = load_params().plant
+def trajectories(model: Path) -> list[str]:
+    plant = FeedDrive(model).params
     rows = []
     for name, make in NAMED.items():
         tr = make()
         t = np.arange(0.0, tr.duration_s, 1e-4)
         pos, vel, acc = tr.sample(t)
-        energy = [motion_energy_J(nominal[a], t, vel[i], acc[i]) for i, a in enumerate(AXES)]
+        energy = [motion_energy_J(plant[i], t, vel[i], acc[i]) for i in range(len(AXES))]
         for i, axis in enumerate(AXES):
             rows.append([name, axis, f"{tr.duration_s:.2f}", f"{pos[i].min() * 1e3:.1f} .. {pos[i].max() * 1e3:.1f}",
                          f"{np.abs(vel[i]).max() * 1e3:.1f}", f"{np.abs(acc[i]).max():.3f}", f"{energy[i]:.2f}"])
         rows.append([name, "total", "", "", "", "", f"**{sum(energy):.2f}**"])
     return ["## Reconstructed trajectories", "",
-            f"Eq. (31) energy of each reference motion (Table 1 constants), next to the {PAPER_TABLE4_ENERGY_J} J",
+            f"Eq. (31) energy of each reference motion (the model's constants, Table 1), next to the "
+            f"{PAPER_TABLE4_ENERGY_J} J",
             "of the paper's Table 4 (ASMC), as a plausibility check of the reconstruction:", "",
             *markdown_table(["trajectory", "axis", "duration [s]", "range [mm]", "peak v [mm/s]", "peak a [m/s^2]",
                      "eq. (31) energy [J]"], rows), ""]
@@ -108,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     write_report(args.out, ["# Model report", "", provenance("python scripts/model_report.py")
                             + f" Model `{args.model.name}`.", "",
                             *identification(args.model), *stiction(args.model), *closed_loop(args.model),
-                            *trajectories()])
+                            *trajectories(args.model)])
     return 0
 
 

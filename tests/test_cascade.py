@@ -11,7 +11,7 @@ from control import CascadeAxis, CascadeGains, CascadeTuning, NominalAxis
 from twin.recorder import MemorySink
 from twin.simulation import RunConfig, prepare, run
 
-NOMINAL = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76, KE=140.0, Z=10.0, Pf=0.43)
+NOMINAL = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76)
 
 
 def test_tuning_rule_by_hand():

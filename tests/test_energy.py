@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from control import NominalAxis
 from twin.energy import electrical_energy_J, eq31_coefficients, motion_current_A, motion_energy_J, motion_power_W
+from twin.plant import FeedDrive
 from twin.trajectory import get_trajectory
 
-X1 = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76, KE=140.0, Z=10.0, Pf=0.43)
+X1 = FeedDrive().params[0]   # the model realises Table 1: Je 88.08, Be 467.2, L 45.5, Kmu 124.76, KE 140, Z 10, Pf 0.43
 
 
 def test_eq31_equals_the_integral_of_v_times_i():

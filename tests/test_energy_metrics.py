@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from twin.energy import motion_power_W
-from twin.params import load_params
+from twin.plant import FeedDrive
 from twin.recorder import MemorySink
 from twin.simulation import RunConfig, prepare, run
 
@@ -22,7 +22,7 @@ def ideal_run():
 
 def test_energy_metrics_equal_the_integrals_of_the_recorded_signals(ideal_run):
     report, mem = ideal_run
-    nominal = load_params().plant
+    nominal = {p.name: p for p in FeedDrive().params}
     total = 0.0
     for axis in ("x1", "x2"):
         p = nominal[axis]

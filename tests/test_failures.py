@@ -9,13 +9,19 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from conftest import REPO, model_variant, run_cli
-from control import DEFAULT_PARAMS_FILE
+from control import DEFAULT_PARAMS_FILE, AxisController, Controller
+from twin.drive import Drive
 from twin.errors import ModelError, ParameterError
+from twin.loop import run_closed_loop
 from twin.params import load_params
 from twin.plant import FeedDrive
+from twin.profiles import SensingProfile
+from twin.sensors import Encoder
+from twin.trajectory import get_trajectory
 
 
 def _params(tmp_path, old, new):
@@ -38,17 +44,25 @@ def test_a_blown_up_controller_stops_the_run_with_a_failure_status(tmp_path):
     assert metrics["status"] == "diverged" and 0 < metrics["simulated_s"] < 0.5
 
 
-def test_a_lost_loop_is_not_reported_ok(tmp_path):
-    """With a drive far too weak for the reference (0.3 A), the sliding-mode loop loses the axis:
-    the run stops when the error passes 10 mm instead of reporting a crashed machine as ok."""
-    def weak(root):
-        for motor in root.iter("motor"):
-            if motor.get("name") == "motor1":
-                motor.set("ctrlrange", "-0.3 0.3")
-    out = tmp_path / "m.json"
-    proc = run_cli("--controller", "smcu", "--model", str(model_variant(tmp_path, weak)), "--metrics-json", str(out))
-    assert proc.returncode == 1 and "the loop is lost" in proc.stderr
-    assert json.loads(out.read_text())["status"] == "diverged"
+class _Push(AxisController):
+    """A broken controller: full force in one direction, whatever the error."""
+
+    def reset(self) -> None:
+        pass
+
+    def update(self, x_r, v_r, a_r, x, v) -> float:
+        return 400.0
+
+
+def test_a_lost_loop_is_not_reported_ok():
+    """When the axis runs away (error beyond 10 mm) the run stops, diverged, with the time."""
+    plant = FeedDrive()
+    drive = Drive([124.76, 200.22], [p.current_limit_A for p in plant.params])
+    sensor = Encoder(SensingProfile(), [0.01, 0.01], 2e-4, np.random.default_rng(0))
+    result = run_closed_loop(plant, Controller("push", {"x1": _Push(), "x2": _Push()}), drive, sensor,
+                             get_trajectory("nominal"), 2.0, (0.0, 0.0), [])
+    assert result.status == "diverged" and "the loop is lost" in result.message
+    assert 0.05 < result.steps * 2e-4 < 1.0
 
 
 @pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

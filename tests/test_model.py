@@ -35,6 +35,10 @@ def test_lumped_parameters_are_table_1(plant: FeedDrive):
         n = nominal[p.name]
         for got, want in ((p.Je, n.Je), (p.Be, n.Be), (p.L, n.L), (p.Kmu, n.Kmu)):
             assert got == pytest.approx(want, rel=1e-9)
+    # KE follows from the motor's back-EMF constant and the lead, as Kmu from kt and the lead
+    electrical = {"x1": (140.0, 10.0, 0.43), "x2": (200.0, 15.0, 0.45)}
+    for p in plant.params:
+        assert (p.KE, p.Z, p.Pf) == pytest.approx(electrical[p.name], rel=1e-9)
         assert p.lead_m == pytest.approx(0.01, rel=1e-12)
 
 

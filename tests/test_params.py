@@ -24,8 +24,6 @@ def test_shipped_file_is_table_1():
     p = load_params()
     assert (p.plant["x1"].Je, p.plant["x1"].Be, p.plant["x1"].L, p.plant["x1"].Kmu) == (88.08, 467.2, 45.5, 124.76)
     assert (p.plant["x2"].Je, p.plant["x2"].Be, p.plant["x2"].L, p.plant["x2"].Kmu) == (97.9, 631.0, 54.8, 200.22)
-    assert (p.plant["x1"].KE, p.plant["x1"].Z, p.plant["x1"].Pf) == (140.0, 10.0, 0.43)
-    assert (p.plant["x2"].KE, p.plant["x2"].Z, p.plant["x2"].Pf) == (200.0, 15.0, 0.45)
 
 
 def _edited(tmp_path, old, new):

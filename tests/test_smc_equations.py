@@ -22,7 +22,7 @@ from control.reference_model import ReferenceModel
 from control.sliding_surface import psi, sliding_surface
 from control.smc import control_law
 
-X1 = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76, KE=140.0, Z=10.0, Pf=0.43)
+X1 = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76)
 TABLE2 = SMCGains(lam=510.0, k=1000.0, alpha=10.0, gamma=1.5, rho=3.0, beta=5.0, delta=0.1, lam_ig=850.0)
 CONSTANTS = SMCConstants(kbar=math.acosh(2.0) / 1e-5, e_max=1e-5, xi=1.3e6, eps=3.8147e-4, varpi=100.0, zeta=1000.0)
 

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from control import NominalAxis, Readings, SlidingModeAxis, SMCConstants, SMCGains
 
-X2 = NominalAxis(Je=97.9, Be=631.0, L=54.8, Kmu=200.22, KE=200.0, Z=15.0, Pf=0.45)
+X2 = NominalAxis(Je=97.9, Be=631.0, L=54.8, Kmu=200.22)
 GAINS = SMCGains(lam=510.0, k=1000.0, alpha=10.0, gamma=1.5, rho=3.0, beta=5.0, delta=0.1, lam_ig=850.0)
 CONSTANTS = SMCConstants(kbar=1.3169578969e5, e_max=1e-5, xi=1.3e6, eps=3.8147e-4, varpi=100.0, zeta=1000.0)
 

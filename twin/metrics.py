@@ -7,8 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from control.base import NominalAxis
-from twin.energy import electrical_power_W, motion_power_W
+from twin.energy import ElectricalAxis, electrical_power_W, motion_power_W
 from twin.recorder import Sink
 
 
@@ -60,7 +59,7 @@ class MetricsSink(Sink):
     paper's "Maximum" and "Average" are max|e| and mean|e|), the same of the true carriage error, the standard
     deviation of the force command u (population std), and the largest |current|.
 
-    With the axes' nominal parameters it also integrates the energy of section IV, signed as in
+    With the axes' electrical parameters it also integrates the energy of section IV, signed as in
     the paper (negative power while braking is regeneration), over each control period:
 
     - ``energy_electrical_J``: eqs. (27)-(28), (30) with the current the drive applied and the
@@ -72,13 +71,15 @@ class MetricsSink(Sink):
 
     Args:
         axes: axis names.
-        nominal: axis name -> Table 1 values for the energy model (None: no energy metrics).
+        electrical: axis name -> the plant's parameters for the energy model (twin.plant.AxisParams;
+            None: no energy metrics).
         period_s: control period T [s], the integration step of the energies.
     """
 
-    def __init__(self, axes: Sequence[str], nominal: dict[str, NominalAxis] | None = None, period_s: float = 2e-4):
+    def __init__(self, axes: Sequence[str], electrical: dict[str, ElectricalAxis] | None = None,
+                 period_s: float = 2e-4):
         self.axes = tuple(axes)
-        self.nominal = nominal
+        self.electrical = electrical
         self.period_s = period_s
 
     def open(self, columns: Sequence[str], info: dict) -> None:
@@ -92,10 +93,10 @@ class MetricsSink(Sink):
         t = block[:, self.index["time_s"]]
         for key, stats in self._stats.items():
             stats.add(block[:, self._cols[key]], t)
-        if self.nominal is None:
+        if self.electrical is None:
             return
         for axis in self.axes:
-            p = self.nominal[axis]
+            p = self.electrical[axis]
             vel, acc = block[:, self.index[f"{axis}/table/vel_m_s"]], block[:, self.index[f"{axis}/table/acc_m_s2"]]
             power = electrical_power_W(p, block[:, self.index[f"{axis}/current_A"]], vel)
             self._energy[axis, "electrical"] += float(power.sum()) * self.period_s
@@ -120,14 +121,14 @@ class MetricsSink(Sink):
                 "table_rms_error_m": et.rms(),
                 "input_std_N": u.std(), "max_abs_current_A": i.max_abs,
             }
-            if self.nominal is not None:
+            if self.electrical is not None:
                 out[axis].update({f"energy_{kind}_J": self._energy[axis, kind]
                                   for kind in ("motion", "electrical", "no_regen")})
         return out
 
     def energy_totals(self) -> dict[str, float]:
-        """Sum over the axes of each energy [J] (empty without the nominal parameters)."""
-        if self.nominal is None:
+        """Sum over the axes of each energy [J] (empty without the electrical parameters)."""
+        if self.electrical is None:
             return {}
         return {f"energy_{kind}_J": sum(self._energy[axis, kind] for axis in self.axes)
                 for kind in ("motion", "electrical", "no_regen")}

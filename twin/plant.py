@@ -59,6 +59,10 @@ class AxisParams:
         L: Coulomb friction force [N] (slide frictionloss + rotor frictionloss * 2 pi/p).
         Kmu: force constant [N/A] = 2 pi kt/p, eq. (3).
         kt: motor torque constant [N m/A] (the actuator gear).
+        KE: back-EMF coefficient at the table [V s/m] = 2 pi ke/p (custom numeric
+            ``motor<i>_back_emf_V_s_per_rad``).
+        Z: motor impedance [ohm] (custom numeric ``motor<i>_impedance_ohm``).
+        Pf: power factor (custom numeric ``motor<i>_power_factor``).
         current_limit_A: drive current limit (symmetric part of ctrlrange) [A].
         travel_m: (min, max) of the slide joint range [m], or (-inf, inf) if unlimited.
     """
@@ -70,6 +74,9 @@ class AxisParams:
     L: float
     Kmu: float
     kt: float
+    KE: float
+    Z: float
+    Pf: float
     current_limit_A: float
     travel_m: tuple[float, float]
 
@@ -112,6 +119,9 @@ class _AxisIndex:
     rotor_dof: int
     actuator: int
     lead_m: float
+    back_emf_V_s_per_rad: float
+    impedance_ohm: float
+    power_factor: float
 
 
 def _check_axis(model: mujoco.MjModel, i: int, source: str) -> _AxisIndex:
@@ -158,9 +168,22 @@ def _check_axis(model: mujoco.MjModel, i: int, source: str) -> _AxisIndex:
     if not model.actuator_ctrllimited[act] or not (lo < 0.0 < hi):
         raise ModelError(f"{source}: actuator '{motor_name}' needs a ctrlrange around 0 (the drive current limit in A)")
 
+    electrical = {}
+    for key, what in (("back_emf_V_s_per_rad", "back-EMF constant"), ("impedance_ohm", "impedance"),
+                      ("power_factor", "power factor")):
+        name = f"{motor_name}_{key}"
+        nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+        if nid < 0:
+            raise ModelError(f"{source}: custom numeric '{name}' is missing "
+                             f"(the energy model needs the motor's {what})")
+        value = float(model.numeric_data[model.numeric_adr[nid]])
+        if not (math.isfinite(value) and value > 0.0):
+            raise ModelError(f"{source}: custom numeric '{name}' must be positive, got {value:g}")
+        electrical[key] = value
     return _AxisIndex(slide_qpos=int(model.jnt_qposadr[slide]), slide_dof=int(model.jnt_dofadr[slide]),
                       rotor_qpos=int(model.jnt_qposadr[rotor]), rotor_dof=int(model.jnt_dofadr[rotor]),
-                      actuator=act, lead_m=lead)
+                      actuator=act, lead_m=lead, back_emf_V_s_per_rad=electrical["back_emf_V_s_per_rad"],
+                      impedance_ohm=electrical["impedance_ohm"], power_factor=electrical["power_factor"])
 
 
 def _sha256(path: Path) -> str:
@@ -238,6 +261,7 @@ class FeedDrive:
                 Be=float(np.sum(m.dof_damping * w * w)),
                 L=float(np.sum(m.dof_frictionloss * np.abs(w))),
                 Kmu=kt * 2.0 * math.pi / ix.lead_m, kt=kt,
+                KE=ix.back_emf_V_s_per_rad * 2.0 * math.pi / ix.lead_m, Z=ix.impedance_ohm, Pf=ix.power_factor,
                 current_limit_A=float(min(-lo, hi)),
                 travel_m=(float(travel[0]), float(travel[1]))))
         return tuple(params)

@@ -130,6 +130,9 @@ def describe(setup: Setup) -> str:
             diff = (model_value - table_value) / table_value * 100.0
             lines.append(f"{p.name:<5}{f'{label} [{unit}]':<22}{model_value:>12.4f}{table_value:>12.4f}"
                          f"{diff:>+8.2f}%")
+        lines.append(f"{p.name:<5}{'KE [V s/m]':<22}{p.KE:>12.4f}")
+        lines.append(f"{p.name:<5}{'Z [ohm]':<22}{p.Z:>12.4f}")
+        lines.append(f"{p.name:<5}{'Pf':<22}{p.Pf:>12.4f}")
         lines.append(f"{p.name:<5}{'lead [mm]':<22}{p.lead_m * 1e3:>12.4f}")
         lines.append(f"{p.name:<5}{'kt [N m/A]':<22}{p.kt:>12.5f}")
         lines.append(f"{p.name:<5}{'current limit [A]':<22}{p.current_limit_A:>12.3f}"

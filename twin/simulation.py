@@ -149,7 +149,7 @@ def run(setup: Setup, sinks: Sequence[Sink] = ()) -> tuple[RunResult, dict]:
     controller = make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
                                  dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
     info = describe_run(setup)
-    metrics = MetricsSink(AXES, setup.params.plant, CONTROL_PERIOD_S)
+    metrics = MetricsSink(AXES, {p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)
     result = run_closed_loop(setup.plant, controller, setup.drive, setup.sensor, setup.trajectory,
                              setup.duration_s, setup.disturbance_N, [metrics, *sinks], info)
     report = {**info, "status": result.status, "message": result.message,

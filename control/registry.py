@@ -18,22 +18,25 @@ def _cascade(name: str, params: ControlParams, period_s: float, force_limits_N: 
         for axis, nom in params.plant.items()})
 
 
-def _sliding_mode(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
-                  preset: str, *, adaptive: bool, compensated: bool, raised_lambda: bool = False) -> Controller:
+def sliding_mode(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
+                 preset: str, *, adaptive: bool, compensated: bool, raised_lambda: bool = False,
+                 adapt_mu: bool = True) -> Controller:
+    """One of the paper's sliding-mode controllers (see control.smc); the drive limits are not
+    used: the paper's laws have no anti-windup (the drive saturates)."""
     gains = params.presets[preset]
     return Controller(name, {
         axis: SlidingModeAxis(nom, gains[axis], params.smc, period_s, adaptive=adaptive, compensated=compensated,
-                              raised_lambda=raised_lambda, readings=params.readings)
+                              raised_lambda=raised_lambda, readings=params.readings, adapt_mu=adapt_mu)
         for axis, nom in params.plant.items()})
 
 
 Builder = Callable[[str, ControlParams, float, Mapping[str, float], str], Controller]
 
 CONTROLLERS: dict[str, Builder] = {
-    "asmc": partial(_sliding_mode, adaptive=True, compensated=False),
-    "asmcig": partial(_sliding_mode, adaptive=True, compensated=False, raised_lambda=True),
-    "smcu": partial(_sliding_mode, adaptive=False, compensated=True),
-    "asmcu": partial(_sliding_mode, adaptive=True, compensated=True),
+    "asmc": partial(sliding_mode, adaptive=True, compensated=False),
+    "asmcig": partial(sliding_mode, adaptive=True, compensated=False, raised_lambda=True),
+    "smcu": partial(sliding_mode, adaptive=False, compensated=True),
+    "asmcu": partial(sliding_mode, adaptive=True, compensated=True),
     "cascade": _cascade,
 }
 """Controller name -> builder(name, params, period_s, force_limits_N, preset)."""

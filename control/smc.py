@@ -29,7 +29,7 @@ from control.ops import SCALAR
 from control.reference_model import ReferenceModel
 from control.sliding_surface import psi, sliding_surface
 
-REFERENCE_INPUTS = ("nominal", "literal")
+REFERENCE_INPUTS = ("nominal", "literal", "own-error")
 """Readings of the reference model's input (see :class:`Readings`)."""
 SWITCHING_FACTORS = (3.0, 1.0)
 """Readings of eq. (20)'s switching gain (see :func:`control.compensator.compensator_input`)."""
@@ -92,6 +92,9 @@ class Readings:
             ``xbar_dd = a_c`` and z measures only what the nominal model does not explain.
             ``"literal"``: the same u_bar as the plant, whose ``Be*x_dot + L*sign(x_dot)`` come
             from the measured plant (friction then ends up compensated twice).
+            ``"own-error"``: eq. (12) evaluated entirely on the model, with its own error
+            ``x_r - xbar`` (the model tracks the reference by itself, so z stays small, but
+            z_dd then carries the plant's whole tracking dynamics; an ablation, not a default).
         switching_factor: eq. (20)'s switching gain in units of mu: 3 as printed, 1 as in the proof.
     """
 
@@ -130,10 +133,12 @@ class SlidingModeAxis(AxisController):
         compensated: add the uncertainty compensator, eqs. (6), (14)-(22).
         raised_lambda: use gains.lam_ig instead of gains.lam (ASMCIG).
         readings: the selectable readings.
+        adapt_mu: integrate eq. (21) (False freezes mu at 0: an ablation of the switching term).
     """
 
     def __init__(self, nominal: NominalAxis, gains: SMCGains, constants: SMCConstants, period_s: float,
-                 adaptive: bool, compensated: bool, raised_lambda: bool = False, readings: Readings = Readings()):
+                 adaptive: bool, compensated: bool, raised_lambda: bool = False, readings: Readings = Readings(),
+                 adapt_mu: bool = True):
         if readings.reference_input not in REFERENCE_INPUTS:
             raise ValueError(f"reference_input must be one of {REFERENCE_INPUTS}, got {readings.reference_input!r}")
         if readings.switching_factor not in SWITCHING_FACTORS:
@@ -143,7 +148,8 @@ class SlidingModeAxis(AxisController):
         self.adaptive, self.compensated = adaptive, compensated
         self.lam = gains.lam_ig if raised_lambda else gains.lam
         self.readings = readings
-        self._literal = readings.reference_input == "literal"
+        self._reading = readings.reference_input
+        self.adapt_mu = adapt_mu
         self.model = ReferenceModel(nominal.Je, nominal.Be, period_s)
         names = ["s_bar_m_s", "psi", "k_hat_1_s", "u_bar_N"]
         if compensated:
@@ -176,13 +182,25 @@ class SlidingModeAxis(AxisController):
         z, z_dot = uncertainty_states(x, v, xbar, xbar_dot)                    # eq. (14)
         s = uncertainty_surface(z, z_dot, g.alpha)                             # eqs. (17)-(18)
         v_comp = compensator_input(z_dot, s, mu, g.alpha, g.delta, self.readings.switching_factor)  # eqs. (20), (22)
-        self.mu = adaptive_mu_step(mu, s, g.rho, T)                            # eq. (21)
-        if self._literal:
+        if self.adapt_mu:
+            self.mu = adaptive_mu_step(mu, s, g.rho, T)                        # eq. (21)
+        if self._reading == "literal":
             self.xbar, self.xbar_dot = self.model.step(xbar, xbar_dot, u_bar)                   # eq. (6)
-        else:
+        elif self._reading == "nominal":
             self.xbar, self.xbar_dot = self.model.step_self_compensated(xbar, xbar_dot, a_c)    # eq. (6)
+        else:
+            self.xbar, self.xbar_dot = self.model.step_self_compensated(
+                xbar, xbar_dot, self._own_error_acceleration(x_r, v_r, a_r, xbar, xbar_dot))     # eq. (6)
         self._signals = (s_bar, psi_value, k_hat, u_bar, xbar, xbar_dot, z, z_dot, s, mu, v_comp)
         return u_bar + n.Je * v_comp                                           # u = u_bar + Je*v
+
+    def _own_error_acceleration(self, x_r, v_r, a_r, xbar, xbar_dot):
+        """a_c of eq. (12) with the reference model's own error (the ``own-error`` reading)."""
+        g, c = self.gains, self.constants
+        e, e_dot = x_r - xbar, v_r - xbar_dot                                  # eq. (4) on the model
+        psi_value = psi(e, g.beta, c.kbar, c.e_max)                            # eq. (8)
+        s_bar, slope = sliding_surface(e, e_dot, self.lam, g.gamma, psi_value)  # eq. (7)
+        return control_law(self.nominal, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, self.k_hat, xbar_dot)[1]
 
     def signals(self) -> tuple[float, ...]:
         return self._signals

@@ -16,10 +16,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 from pathlib import Path
 
+from control import DEFAULT_PARAMS_FILE
+from control.registry import sliding_mode
+from twin.plant import CONTROL_PERIOD_S
+from twin.recorder import MemorySink
 from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, run_many
+from twin.simulation import RunConfig, prepare, run, run_many
 
 # Table 4 of the paper: max and mean |e| [um] per axis (x1, x2), total energy [J].
 PAPER_TABLE4 = {
@@ -67,7 +72,9 @@ def ratios(reports: dict[str, dict]) -> list[str]:
     return markdown_table(head, rows)
 
 
-READINGS = [("nominal", 3.0), ("nominal", 1.0), ("literal", 3.0), ("literal", 1.0)]
+READINGS = [("nominal", 3.0), ("nominal", 1.0), ("literal", 3.0), ("literal", 1.0), ("own-error", 3.0)]
+EPS_SWEEP = (3.8147e-5, 1.2e-4, 3.8147e-4, 1.2e-3)
+"""eps values [m/s] of the sensitivity study: a decade either side of the default."""
 
 
 def ablation(reports: dict[tuple, dict], asmc: dict) -> list[str]:
@@ -84,7 +91,55 @@ def ablation(reports: dict[tuple, dict], asmc: dict) -> list[str]:
     return markdown_table(head, rows)
 
 
-def findings(reports: dict[str, dict], ablated: dict[tuple, dict]) -> list[str]:
+def mu_ablation(reports: dict[str, dict], frozen: dict[str, dict]) -> list[str]:
+    head = ["controller", "mu", "mean x1 [um]", "mean x2 [um]", "max x1 [um]", "max x2 [um]", "min z x1 [mm]"]
+    rows = []
+    for name in ("smcu", "asmcu"):
+        for label, r in (("eq. (21)", reports[name]), ("frozen at 0", frozen[name])):
+            rows.append([name, label, *(f"{r['axes'][a]['mean_abs_error_m'] * UM:.3f}" for a in AXES),
+                         *(f"{r['axes'][a]['max_abs_error_m'] * UM:.3f}" for a in AXES), f"{r['z_min_x1_mm']:.2f}"])
+    return markdown_table(head, rows)
+
+
+def eps_sweep(sweep: dict[tuple[str, float], dict]) -> list[str]:
+    head = ["eps [m/s]", "ASMC mean x1, x2 [um]", "ASMCU mean x1, x2 [um]", "ASMCU/ASMC mean (x1, x2)",
+            "ASMCU/ASMC max (x1, x2)"]
+    rows = []
+    for eps in EPS_SWEEP:
+        a, b = sweep["asmc", eps]["axes"], sweep["asmcu", eps]["axes"]
+        rows.append([f"{eps:.3g}", ", ".join(f"{a[x]['mean_abs_error_m'] * UM:.3f}" for x in AXES),
+                     ", ".join(f"{b[x]['mean_abs_error_m'] * UM:.3f}" for x in AXES),
+                     ", ".join(f"{b[x]['mean_abs_error_m'] / a[x]['mean_abs_error_m']:.2f}" for x in AXES),
+                     ", ".join(f"{b[x]['max_abs_error_m'] / a[x]['max_abs_error_m']:.2f}" for x in AXES)])
+    return markdown_table(head, rows)
+
+
+def _compensated_runs(duration: float | None, adapt_mu: bool) -> dict[str, dict]:
+    """SMCU and ASMCU, with eq. (21) or with mu held at 0, and the minimum of z on x1 [mm]."""
+    out = {}
+    for name, adaptive in (("smcu", False), ("asmcu", True)):
+        setup = prepare(RunConfig(controller=name, duration_s=duration))
+        controller = sliding_mode(name, setup.params, CONTROL_PERIOD_S, {}, setup.preset, adaptive=adaptive,
+                                  compensated=True, adapt_mu=adapt_mu)
+        mem = MemorySink()
+        _, report = run(setup, [mem], controller)
+        report["z_min_x1_mm"] = float(mem["x1/ctrl/z_m"].min() * 1e3)
+        out[name] = report
+    return out
+
+
+def _eps_params(directory: Path, eps: float) -> Path:
+    """A copy of the shipped parameter file with eps changed, as a user would make it."""
+    text = DEFAULT_PARAMS_FILE.read_text()
+    old = "eps = 3.8147e-4"
+    if old not in text:
+        raise SystemExit(f"{DEFAULT_PARAMS_FILE}: no line '{old}' to vary")
+    path = directory / f"params-eps-{eps:.3g}.toml"
+    path.write_text(text.replace(old, f"eps = {eps!r}", 1))
+    return path
+
+
+def findings(reports: dict[str, dict], ablated: dict[tuple, dict], frozen: dict[str, dict]) -> list[str]:
     """Sentences stating what the tables show, with the measured figures."""
     def mean(report, axis):
         return report["axes"][axis]["mean_abs_error_m"]
@@ -102,6 +157,12 @@ def findings(reports: dict[str, dict], ablated: dict[tuple, dict]) -> list[str]:
     out.append(f"- Energy: ASMCU / ASMC = {e['asmcu'] / e['asmc']:.4f}, SMCU / ASMC = {e['smcu'] / e['asmc']:.4f} "
                f"(paper {21.3 / 20.9:.4f} for both); the motion alone needs {reports['asmc']['energy_motion_J']:.2f} J "
                f"(eq. 31) against the paper's 20.9 J, the reconstructed trajectory being longer at speed.")
+    for axis in AXES:
+        ratio = "/".join(f"{mean(frozen[n], axis) / mean(reports[n], axis):.2f}" for n in ("smcu", "asmcu"))
+        out.append(f"- {axis}: with mu frozen at 0 the mean error of SMCU/ASMCU is {ratio} of theirs with "
+                   f"eq. (21): the switching term costs accuracy here; it is what brings z back (min z on x1 "
+                   f"{frozen['asmcu']['z_min_x1_mm']:.1f} mm frozen, {reports['asmcu']['z_min_x1_mm']:.1f} mm "
+                   "with it).")
     best_comp = min(("smcu", "asmcu"), key=lambda n: sum(mean(reports[n], a) for a in AXES))
     out.append(f"- With the default readings, the lower mean error of the two compensated controllers is "
                f"{best_comp.upper()}'s (the paper has ASMCU slightly ahead).")
@@ -118,9 +179,17 @@ def main(argv: list[str] | None = None) -> int:
     ablation_keys = [(c, r, f) for c in ("smcu", "asmcu") for r, f in READINGS]
     ablation_configs = [RunConfig(controller=c, reference_input=r, switching_factor=f, duration_s=args.duration)
                         for c, r, f in ablation_keys]
-    results = run_many(main_configs + ablation_configs)
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep_keys = [(c, eps) for eps in EPS_SWEEP for c in ("asmc", "asmcu")]
+        sweep_configs = [RunConfig(controller=c, params=_eps_params(Path(tmp), eps), duration_s=args.duration)
+                         for c, eps in sweep_keys]
+        results = run_many(main_configs + ablation_configs + sweep_configs)
     reports = dict(zip(CONTROLLERS, results[:len(CONTROLLERS)]))
-    ablated = dict(zip(ablation_keys, results[len(CONTROLLERS):]))
+    ablated = dict(zip(ablation_keys, results[len(CONTROLLERS):len(CONTROLLERS) + len(ablation_keys)]))
+    sweep = dict(zip(sweep_keys, results[len(CONTROLLERS) + len(ablation_keys):]))
+    frozen = _compensated_runs(args.duration, adapt_mu=False)
+    for name, report in _compensated_runs(args.duration, adapt_mu=True).items():
+        reports[name]["z_min_x1_mm"] = report["z_min_x1_mm"]
 
     r0 = reports["asmcu"]
     lines = ["# Table 4 in the twin (paper-sim)", "",
@@ -135,7 +204,13 @@ def main(argv: list[str] | None = None) -> int:
              "## Ablation of the readings", "",
              "The reference model's input (`--reference-input`) and eq. (20)'s switching factor "
              "(`--switching-factor`) only matter with the compensator (SMCU, ASMCU).", "",
-             *ablation(ablated, reports["asmc"]), "", "What the tables show:", "", *findings(reports, ablated)]
+             *ablation(ablated, reports["asmc"]), "",
+             "## The switching term of the compensator (eq. 21 disconnected)", "",
+             "SMCU and ASMCU with mu held at 0, so that eq. (20) is `v = -alpha*z_dot` alone:", "",
+             *mu_ablation(reports, frozen), "",
+             "## Sensitivity to eps (eq. 13)", "",
+             "ASMC and ASMCU with eps a decade either side of the default (a copy of the parameter file each):", "",
+             *eps_sweep(sweep), "", "What the tables show:", "", *findings(reports, ablated, frozen)]
     write_report(args.out, lines)
     return 0
 

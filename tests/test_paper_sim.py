@@ -89,3 +89,23 @@ def test_internal_signals_are_recorded(paper_sim):
             assert np.all(np.isfinite(mem[f"{axis}/ctrl/{name}"]))
     _, mem = paper_sim["asmc"]
     assert "x1/ctrl/z_m" not in mem.columns and "x1/ctrl/k_hat_1_s" in mem.columns
+
+
+@pytest.mark.parametrize("axis", ["x1", "x2"])
+def test_mu_adaptation_pulls_the_uncertainty_state_back(paper_sim, axis):
+    """Eq. (21) grows mu, whose switching term brings z back from its excursion; without it
+    (mu frozen at 0) z would keep drifting at -q/alpha. Fails if eq. (21) is disconnected."""
+    _, mem = paper_sim["asmcu"]
+    z, mu = mem[f"{axis}/ctrl/z_m"], mem[f"{axis}/ctrl/mu_m_s2"]
+    assert mu[-1] > 0.3
+    assert abs(z[-1]) < 0.4 * np.abs(z).max()
+
+
+def test_own_error_reading_keeps_z_small_but_loses_the_benefit():
+    """With eq. (12) on the model's own error the model tracks the reference by itself: z stays
+    at the um level, and the compensator no longer removes ASMC's error."""
+    report, mem = _run(controller="asmcu", reference_input="own-error", duration_s=1.5)
+    asmc, _ = _run(controller="asmc", duration_s=1.5)
+    for axis in ("x1", "x2"):
+        assert np.abs(mem[f"{axis}/ctrl/z_m"]).max() < 5e-6
+        assert report["axes"][axis]["mean_abs_error_m"] > 0.8 * asmc["axes"][axis]["mean_abs_error_m"]

@@ -11,7 +11,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from control import DEFAULT_PARAMS_FILE, ControlParams, make_controller
+from control import DEFAULT_PARAMS_FILE, Controller, ControlParams, make_controller
 from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
 from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
@@ -144,14 +144,28 @@ def describe_run(setup: Setup) -> dict:
     }
 
 
-def run(setup: Setup, sinks: Sequence[Sink] = ()) -> tuple[RunResult, dict]:
-    """Simulate ``setup``; return how it ended and the metrics dict (the metrics JSON)."""
-    controller = make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
-                                 dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
+def build_controller(setup: Setup) -> Controller:
+    """The controller ``setup.config`` names, with the run's parameters, preset and drive limits."""
+    return make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
+                           dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
+
+
+def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None = None,
+        block_steps: int = 5000) -> tuple[RunResult, dict]:
+    """Simulate ``setup``; return how it ended and the metrics dict (the metrics JSON).
+
+    Args:
+        setup: the prepared run.
+        sinks: recorders that receive the rows (the metrics are always accumulated).
+        controller: the controller to use (default: built from the setup).
+        block_steps: rows per block handed to the sinks.
+    """
+    controller = controller or build_controller(setup)
     info = describe_run(setup)
     metrics = MetricsSink(AXES, {p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)
     result = run_closed_loop(setup.plant, controller, setup.drive, setup.sensor, setup.trajectory,
-                             setup.duration_s, setup.disturbance_N, [metrics, *sinks], info)
+                             setup.duration_s, setup.disturbance_N, [metrics, *sinks], info,
+                             block_steps=block_steps)
     report = {**info, "status": result.status, "message": result.message,
               "simulated_s": result.steps * CONTROL_PERIOD_S, **metrics.energy_totals(), "axes": metrics.result()}
     return result, report

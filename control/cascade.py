@@ -14,10 +14,12 @@ it plugs into the same drive as the paper's controllers::
 Tuning rule (:meth:`CascadeGains.tuned`), from the nominal Je only:
 
 - velocity-loop crossover ``w_v = 2*pi*f_v``: with the rigid plant ``Je*s`` the loop gain is
-  ``Kp/(Je*s)``, so ``Kp = Je*w_v``. ``f_v`` is limited by the sampled loop: at 0.2 ms with a
-  zero-order hold and one sample of computation delay the phase lost at crossover is
-  ``1.5*T*w_v`` (16 degrees at 150 Hz), so 150 Hz keeps a phase margin above 70 degrees;
-- PI corner ``w_i = w_v/5`` (integral gain ``Ki = Kp*w_i``): costs ~11 degrees at crossover;
+  ``Kp/(Je*s)``, so ``Kp = Je*w_v``. ``f_v`` is limited by the sampled loop of a real drive: at
+  0.2 ms with a zero-order hold and one sample of computation delay (the worst case of the
+  realistic profile) the phase lost at crossover is ``1.5*T*w_v`` (16 degrees at 150 Hz), and by
+  the velocity noise of a differentiated 17-bit encoder that ``Kp`` amplifies;
+- PI corner ``w_i = w_v/5`` (integral gain ``Ki = Kp*w_i``): costs ~11 degrees at crossover, so
+  the phase margin is about 63 degrees;
 - position gain ``Kv = w_v/4``: the classic bound "position loop gain at most a quarter of the
   velocity bandwidth", which keeps the outer loop from exciting the inner one;
 - anti-windup tracking time ``Tt = 1/w_i`` (the integral time, Astrom and Hagglund).

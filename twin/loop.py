@@ -15,6 +15,9 @@ the status of the run, so a failed or interrupted run still leaves complete reco
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -26,6 +29,9 @@ from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
 from twin.recorder import Sink, run_columns
 from twin.sensors import Sensor
 from twin.trajectory import Trajectory
+
+SNAPSHOT_EVERY_STEPS = 40
+"""Joint positions go to the sinks every 40 control periods (8 ms, 125 Hz) for 3D views and renders."""
 
 DIVERGENCE_BOUND_M = 1.0
 """A measured position beyond +-1 m (several times any travel) means the simulation blew up."""
@@ -98,57 +104,95 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
         sink.open(columns, dict(info or {}))
 
     block = np.empty((block_steps, len(columns)))
+    snap_times: list[float] = []
+    snap_qpos: list[np.ndarray] = []
     done = rows = 0
     status, message, signal_name = "ok", "", None
 
     def flush() -> None:
         nonlocal done, rows
-        if rows:
+        n, rows = rows, 0       # counted before writing: an interrupt inside a write never repeats it
+        done += n
+        if n:
             for sink in sinks:
-                sink.write(block[:rows])
-        done, rows = done + rows, 0
+                sink.write(block[:n])
+        if snap_times:
+            times, qpos = np.array(snap_times), np.array(snap_qpos)
+            for sink in sinks:
+                sink.write_snapshots(times, qpos)
+            snap_times.clear()
+            snap_qpos.clear()
 
+    stop: list[str] = []
     try:
-        for start in range(0, n_steps, block_steps):
-            nb = min(block_steps, n_steps - start)
-            t = (start + np.arange(nb)) * period_s
-            ref_pos, ref_vel, ref_acc = (r.T.tolist() for r in trajectory.sample(t))
-            for j in range(nb):
-                x_r, v_r, a_r = ref_pos[j], ref_vel[j], ref_acc[j]
-                pos, vel = sensor.measure(plant)
-                u = controller.update(x_r, v_r, a_r, pos, vel)
-                why = _diverged(t[j], pos, x_r, u)
-                if why is not None:
-                    status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
+        with _signals_stop_the_loop(stop):
+            for start in range(0, n_steps, block_steps):
+                nb = min(block_steps, n_steps - start)
+                t = (start + np.arange(nb)) * period_s
+                ref_pos, ref_vel, ref_acc = (r.T.tolist() for r in trajectory.sample(t))
+                for j in range(nb):
+                    if stop:
+                        break
+                    x_r, v_r, a_r = ref_pos[j], ref_vel[j], ref_acc[j]
+                    if (start + j) % SNAPSHOT_EVERY_STEPS == 0:
+                        snap_times.append(t[j])
+                        snap_qpos.append(plant.data.qpos.copy())
+                    pos, vel = sensor.measure(plant)
+                    u = controller.update(x_r, v_r, a_r, pos, vel)
+                    why = _diverged(t[j], pos, x_r, u)
+                    if why is not None:
+                        status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
+                        break
+                    current = drive.apply(u, plant)
+                    table_pos, table_vel = plant.table_positions(), plant.table_velocities()
+                    plant.step(nsub)
+                    table_acc = [(v1 - v0) / period_s for v1, v0 in zip(plant.table_velocities(), table_vel)]
+                    row = [t[j]]
+                    for k in range(len(pos)):
+                        row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k], table_acc[k],
+                                x_r[k] - pos[k], x_r[k] - table_pos[k], u[k], current[k])
+                    row += controller.signals()
+                    block[j] = row
+                    rows += 1
+                flush()
+                warnings = plant.warnings()
+                if status == "ok" and warnings:
+                    status = "diverged"
+                    message = (f"simulation unstable before t = {(done * period_s):.4f} s: "
+                               f"MuJoCo warning {', '.join(warnings)}")
+                if status != "ok" or stop:
                     break
-                current = drive.apply(u, plant)
-                table_pos, table_vel = plant.table_positions(), plant.table_velocities()
-                plant.step(nsub)
-                table_acc = [(v1 - v0) / period_s for v1, v0 in zip(plant.table_velocities(), table_vel)]
-                row = [t[j]]
-                for k in range(len(pos)):
-                    row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k], table_acc[k],
-                            x_r[k] - pos[k], x_r[k] - table_pos[k], u[k], current[k])
-                row += controller.signals()
-                block[j] = row
-                rows += 1
-            flush()
-            warnings = plant.warnings()
-            if status == "ok" and warnings:
-                status = "diverged"
-                message = (f"simulation unstable before t = {(done * period_s):.4f} s: "
-                           f"MuJoCo warning {', '.join(warnings)}")
-            if status != "ok":
-                break
-    except KeyboardInterrupt as exc:    # Ctrl-C, or SIGTERM turned into Terminated by the CLI
+        if status == "ok" and stop:
+            status, signal_name = "interrupted", stop[0]
+    except KeyboardInterrupt as exc:    # outside the main thread, signals arrive as exceptions
         flush()
-        signal_name = getattr(exc, "signal_name", "SIGINT")
-        status, message = "interrupted", f"interrupted by {signal_name} at t = {done * period_s:.4f} s"
+        status, signal_name = "interrupted", getattr(exc, "signal_name", "SIGINT")
     except ArithmeticError as exc:      # e.g. an overflow inside a control law
         flush()
         status = "diverged"
         message = f"simulation diverged at t = {done * period_s:.4f} s: {type(exc).__name__} ({exc})"
     finally:
+        if status == "interrupted":
+            message = f"interrupted by {signal_name} at t = {done * period_s:.4f} s"
         for sink in sinks:
             sink.close(status)
     return RunResult(status, done, message, signal_name)
+
+
+@contextlib.contextmanager
+def _signals_stop_the_loop(stop: list[str]):
+    """While the loop runs, SIGINT and SIGTERM only ask it to stop at the next period, so that
+    no block is cut in half and every sink is closed with what was simulated."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def request_stop(signum, frame):
+        stop.append(signal.Signals(signum).name)
+
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)

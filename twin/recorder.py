@@ -47,6 +47,12 @@ class Sink(ABC):
     def write(self, block: np.ndarray) -> None:
         """Receive rows x columns of samples (a view that the loop reuses after the call)."""
 
+    def write_snapshots(self, times_s: np.ndarray, qpos: np.ndarray) -> None:  # noqa: B027 - optional
+        """Receive the plant's joint positions (rows x nq) at a lower rate, for 3D views and renders."""
+
+    def write_frames(self, times_s: list[float], jpegs: list[bytes]) -> None:  # noqa: B027 - optional
+        """Receive rendered camera frames (JPEG bytes) and their simulated times [s]."""
+
     def close(self, status: str) -> None:  # noqa: B027 - most sinks have nothing to finish
         """Called once at the end, also after a failure; ``status`` says how the run ended."""
 

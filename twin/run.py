@@ -14,17 +14,20 @@ import os
 import signal
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import mujoco
 
-from control import CONTROLLERS
+from control import CONTROLLERS, DEFAULT_PARAMS_FILE
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import Terminated, TwinError
+from twin.observe import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, Recorders, RecordingOptions
 from twin.plant import AXES, DEFAULT_MODEL
 from twin.profiles import PROFILES
+from twin.render import DEFAULT_FRAME_HZ
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
-from twin.simulation import RunConfig, Setup, prepare, run
+from twin.simulation import RunConfig, Setup, build_controller, prepare, run
 from twin.trajectory import NAMED
 
 EXIT_USAGE = 2
@@ -66,6 +69,16 @@ def _forces(text: str) -> tuple[float, ...]:
     if len(values) != len(AXES) or not all(math.isfinite(v) for v in values):
         raise argparse.ArgumentTypeError(f"'{text}' must be one force or {len(AXES)} finite forces in N")
     return values
+
+
+def _positive_hz(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a rate in Hz") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive, finite rate in Hz, got '{text}'")
+    return value
 
 
 def _seed(text: str) -> int:
@@ -114,6 +127,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--metrics-json", type=Path, default=None, metavar="FILE", help="write the metrics as JSON")
     p.add_argument("--describe", action="store_true",
                    help="print the model's lumped parameters next to Table 1 and exit")
+    rec = p.add_argument_group("recording and viewing (docs/observability.md)")
+    rec.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="save a Rerun recording")
+    rec.add_argument("--serve", action="store_true",
+                     help="host a Rerun gRPC server and web viewer on 127.0.0.1, print the URL, stream the run "
+                          "and keep serving until Ctrl-C")
+    rec.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
+                     help="stream to a running Rerun viewer (default URL: Rerun's, rerun+http://127.0.0.1:9876/proxy)")
+    rec.add_argument("--spawn", action="store_true", help="start a native Rerun viewer and stream to it")
+    rec.add_argument("--realtime", action="store_true", help="pace the simulation to wall-clock time")
+    rec.add_argument("--mcap", type=Path, default=None, metavar="FILE", help="record an MCAP file for Foxglove")
+    rec.add_argument("--no-render", action="store_true", help="no camera frames in the recordings")
+    rec.add_argument("--render-rate", type=_positive_hz, default=DEFAULT_FRAME_HZ, metavar="HZ",
+                     help="camera frames per simulated second (default: about %(default)g)")
+    rec.add_argument("--grpc-port", type=int, default=DEFAULT_GRPC_PORT, metavar="PORT",
+                     help="gRPC port of --serve and --spawn (default: %(default)s)")
+    rec.add_argument("--web-port", type=int, default=DEFAULT_WEB_PORT, metavar="PORT",
+                     help="HTTP port of the web viewer of --serve (default: %(default)s)")
     return p
 
 
@@ -220,6 +250,13 @@ def main(argv: list[str] | None = None) -> int:
                        switching_factor=args.switching_factor, profile=args.profile,
                        delay_steps=args.delay_steps, seed=args.seed,
                        params=args.params)
+    if args.serve and args.spawn:
+        parser.error("--serve and --spawn both host a viewer on the gRPC port; choose one")
+    if args.describe and (args.rrd or args.mcap or args.serve or args.spawn or args.connect is not None):
+        parser.error("--describe runs nothing to record; drop the recording options")
+    options = RecordingOptions(rrd=args.rrd, mcap=args.mcap, serve=args.serve, connect=args.connect,
+                               spawn=args.spawn, realtime=args.realtime, render=not args.no_render,
+                               frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port)
     previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         if args.metrics_json is not None:
@@ -228,7 +265,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.describe:
             print(describe(setup))
             return 0
-        result, report = run(setup)
+        controller = build_controller(setup)
+        params_path = args.params or DEFAULT_PARAMS_FILE
+        recorders = Recorders(setup, options, controller.signal_names, params_path.read_text())
+        if recorders.viewer_url:
+            print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
+        result, report = run(setup, recorders.sinks, controller, recorders.block_steps)
+        recorders.close()
         if args.metrics_json is not None:
             try:
                 write_json_atomic(args.metrics_json, report)
@@ -249,6 +292,13 @@ def main(argv: list[str] | None = None) -> int:
     if result.status != "ok":
         print(f"{parser.prog}: error: {result.message}", file=sys.stderr)
         return EXIT_RUN_FAILED
+    if options.serve:
+        print("serving the recording; Ctrl-C to stop", flush=True)
+        try:
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            pass
     return 0
 
 

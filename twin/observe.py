@@ -1,0 +1,130 @@
+"""The recorders a run can have, built from the command line: Rerun (file, server and web
+viewer, spawned or connected viewer), MCAP, off-screen renders, wall-clock pacing."""
+
+from __future__ import annotations
+
+import time
+import urllib.parse
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from twin.loop import CONTROL_PERIOD_S
+from twin.mcap_sink import McapSink
+from twin.recorder import Sink
+from twin.render import DEFAULT_FRAME_HZ, FrameSink
+from twin.rerun_sink import APPLICATION_ID, RerunSink, default_blueprint
+from twin.simulation import Setup
+
+DEFAULT_GRPC_PORT = 9876
+DEFAULT_WEB_PORT = 9090
+
+
+@dataclass(frozen=True)
+class RecordingOptions:
+    """What to record and where.
+
+    Attributes:
+        rrd: Rerun recording file, or None.
+        mcap: MCAP file, or None.
+        serve: host a Rerun gRPC server and web viewer (on 127.0.0.1).
+        connect: URL of a running Rerun viewer to stream to ("" for Rerun's default), or None.
+        spawn: start a native Rerun viewer and stream to it.
+        realtime: pace the simulation to wall-clock time.
+        render: render camera frames for the recordings.
+        frame_hz: frames per simulated second.
+        grpc_port, web_port: ports of ``serve``.
+    """
+
+    rrd: Path | None = None
+    mcap: Path | None = None
+    serve: bool = False
+    connect: str | None = None
+    spawn: bool = False
+    realtime: bool = False
+    render: bool = True
+    frame_hz: float = DEFAULT_FRAME_HZ
+    grpc_port: int = DEFAULT_GRPC_PORT
+    web_port: int = DEFAULT_WEB_PORT
+
+    @property
+    def rerun(self) -> bool:
+        return bool(self.rrd or self.serve or self.spawn or self.connect is not None)
+
+    @property
+    def live(self) -> bool:
+        """Whether someone watches as it happens (then blocks are sent more often)."""
+        return self.serve or self.spawn or self.connect is not None or self.realtime
+
+
+class RealtimePacer(Sink):
+    """Holds each block back until the wall clock has caught up with its simulated time."""
+
+    def open(self, columns, info) -> None:
+        super().open(columns, info)
+        self._start = time.perf_counter()
+
+    def write(self, block: np.ndarray) -> None:
+        ahead = block[-1, 0] + CONTROL_PERIOD_S - (time.perf_counter() - self._start)
+        if ahead > 0:
+            time.sleep(ahead)
+
+
+class Recorders:
+    """The sinks of one run, and the Rerun stream and viewer URL behind them.
+
+    Args:
+        setup: the prepared run.
+        options: what to record.
+        controller_signals: the controller's axis-prefixed signal names (for the blueprint).
+        params_text: the parameter file's text (MCAP metadata).
+    """
+
+    def __init__(self, setup: Setup, options: RecordingOptions, controller_signals: tuple[str, ...],
+                 params_text: str = ""):
+        self.options = options
+        self.viewer_url: str | None = None
+        self.rec: rr.RecordingStream | None = None
+        electrical = {p.name: p for p in setup.plant.params}
+        consumers: list[Sink] = []
+        if options.rerun:
+            self.rec = self._rerun_stream(options, default_blueprint(tuple(electrical), controller_signals))
+            consumers.append(RerunSink(self.rec, setup.plant.model, setup.trajectory, electrical, CONTROL_PERIOD_S))
+        if options.mcap:
+            consumers.append(McapSink(options.mcap, electrical, CONTROL_PERIOD_S, params_text))
+        self.frames = FrameSink(setup.plant.path, consumers, options.frame_hz) if consumers and options.render else None
+        # The frame sink goes first: closing it delivers the last frames before the files are finished.
+        self.sinks: list[Sink] = [*([self.frames] if self.frames else []), *consumers,
+                                  *([RealtimePacer()] if options.realtime else [])]
+
+    def _rerun_stream(self, options: RecordingOptions, blueprint) -> rr.RecordingStream:
+        rec = rr.RecordingStream(APPLICATION_ID)
+        sinks = []
+        if options.rrd:
+            options.rrd.parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(options.rrd)))
+        if options.serve:
+            server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=options.grpc_port)
+            sinks.append(server)
+        if options.spawn:
+            rr.spawn(port=options.grpc_port, connect=False)
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{options.grpc_port}/proxy"))
+        if options.connect is not None:
+            sinks.append(rr.GrpcSink(options.connect) if options.connect else rr.GrpcSink())
+        rec.set_sinks(*sinks, default_blueprint=blueprint)
+        if options.serve:
+            rr.serve_web_viewer(web_port=options.web_port, open_browser=False, connect_to=server.uri)
+            self.viewer_url = f"http://127.0.0.1:{options.web_port}/?url={urllib.parse.quote(server.uri, safe='')}"
+        return rec
+
+    @property
+    def block_steps(self) -> int:
+        """Rows per block: 1 s of simulation, or 50 ms when someone watches live."""
+        return 250 if self.options.live else 5000
+
+    def close(self) -> None:
+        """Flush and let go of the Rerun stream (the files are finished by the sinks)."""
+        if self.rec is not None:
+            self.rec.flush()

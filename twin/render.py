@@ -9,8 +9,9 @@ Rendering runs in a worker process, so that on a machine with two cores it overl
 simulation instead of adding to it; the frames come back as JPEG bytes and go to the consumers
 (the Rerun and MCAP sinks) with their simulated times. The worker is forked (Linux): it starts in
 milliseconds instead of re-importing everything, and it touches nothing but MuJoCo and Pillow,
-so the recorders' threads in the parent do not matter to it; it never runs exit handlers. Where no OpenGL backend works, the worker
-says so, the run goes on without frames and the message is printed once.
+so the recorders' threads in the parent do not matter to it; it never runs exit handlers. Where
+no OpenGL backend works, the worker says so, the run goes on without frames and the message is
+printed once.
 """
 
 from __future__ import annotations

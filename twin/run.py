@@ -48,14 +48,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
-def _positive_seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number of seconds") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be a positive, finite number of seconds, got '{text}'")
-    return value
+def _positive(unit: str):
+    """argparse type: a positive, finite number in ``unit``."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a number ({unit})") from None
+        if not (math.isfinite(value) and value > 0.0):
+            raise argparse.ArgumentTypeError(f"must be a positive, finite number ({unit}), got '{text}'")
+        return value
+    return parse
 
 
 def _forces(text: str) -> tuple[float, ...]:
@@ -69,16 +72,6 @@ def _forces(text: str) -> tuple[float, ...]:
     if len(values) != len(AXES) or not all(math.isfinite(v) for v in values):
         raise argparse.ArgumentTypeError(f"'{text}' must be one force or {len(AXES)} finite forces in N")
     return values
-
-
-def _positive_hz(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a rate in Hz") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be a positive, finite rate in Hz, got '{text}'")
-    return value
 
 
 def _seed(text: str) -> int:
@@ -103,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trajectory", default=None, metavar="NAME|FILE.csv",
                    help=f"reference: {', '.join(NAMED)}, or a CSV with columns t,x1,x2[,v1,v2,a1,a2] "
                         "(default: the scenario's)")
-    p.add_argument("--duration", type=_positive_seconds, default=None, metavar="S",
+    p.add_argument("--duration", type=_positive("seconds"), default=None, metavar="S",
                    help="simulated time in s (default: the trajectory's; past its end the reference holds)")
     p.add_argument("--disturbance", type=_forces, default=None, metavar="N[,N]",
                    help="external disturbance d per axis in N, eq. (3) sign (default: the scenario's)")
@@ -138,7 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--realtime", action="store_true", help="pace the simulation to wall-clock time")
     rec.add_argument("--mcap", type=Path, default=None, metavar="FILE", help="record an MCAP file for Foxglove")
     rec.add_argument("--no-render", action="store_true", help="no camera frames in the recordings")
-    rec.add_argument("--render-rate", type=_positive_hz, default=DEFAULT_FRAME_HZ, metavar="HZ",
+    rec.add_argument("--render-rate", type=_positive("Hz"), default=DEFAULT_FRAME_HZ, metavar="HZ",
                      help="camera frames per simulated second (default: about %(default)g)")
     rec.add_argument("--grpc-port", type=int, default=DEFAULT_GRPC_PORT, metavar="PORT",
                      help="gRPC port of --serve and --spawn (default: %(default)s)")

@@ -92,7 +92,7 @@
     <light name="key" pos="0.6 -0.8 1.6" dir="-0.4 0.5 -1" diffuse="0.7 0.7 0.7" castshadow="true"/>
     <light name="fill" pos="-0.8 0.6 1.2" dir="0.5 -0.4 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
     <camera name="overview" pos="0.72 -0.80 0.62" xyaxes="0.74 0.67 0 -0.36 0.40 0.84" fovy="45"/>
-    <geom name="floor" type="plane" size="1.5 1.5 0.01" pos="0 0 -0.06" material="floor"/>
+    <geom name="floor" type="plane" size="1.5 1.5 0.25" pos="0 0 -0.06" material="floor"/>
 
     <!-- Machine base and the x guideways. -->
     <geom name="base" type="box" size="0.5 0.32 0.03" pos="0 0 -0.03" material="cast_iron"/>

@@ -133,3 +133,26 @@ def test_interrupted_run_leaves_complete_readable_recordings(tmp_path):
         counts = {c.topic: summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()}
         assert counts["/x1"] == steps
         assert {m.name: m.metadata for m in reader.iter_metadata()}["status"]["status"] == "interrupted"
+
+
+def test_serve_prints_the_viewer_url_serves_it_and_stops_on_ctrl_c():
+    """--serve: the URL is printed, the web viewer answers over HTTP, the run streams, and Ctrl-C
+    ends the serving with status 0."""
+    import urllib.request
+    proc = subprocess.Popen([sys.executable, "-m", "twin.run", "--serve", "--duration", "0.2", "--no-render",
+                             "--grpc-port", "9987", "--web-port", "9187"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        for line in proc.stdout:
+            if line.startswith("Rerun web viewer: "):
+                url = line.split(": ", 1)[1].strip()
+            if "serving the recording" in line:
+                break
+        assert url is not None and url.startswith("http://127.0.0.1:9187/?url=")
+        with urllib.request.urlopen("http://127.0.0.1:9187/", timeout=10) as response:
+            assert response.status == 200 and b"rerun" in response.read().lower()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 0, stderr

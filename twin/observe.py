@@ -1,12 +1,12 @@
 """The recorders a run can have, built from the command line: Rerun (file, server and web
-viewer, spawned or connected viewer), MCAP, off-screen renders, wall-clock pacing."""
+viewer, spawned or connected viewer), MCAP, off-screen renders, wall-clock pacing.
+
+Importing this module imports Rerun and the Foxglove SDK; a run without recordings never does."""
 
 from __future__ import annotations
 
 import time
 import urllib.parse
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import rerun as rr
@@ -14,49 +14,10 @@ import rerun as rr
 from twin.loop import CONTROL_PERIOD_S
 from twin.mcap_sink import McapSink
 from twin.recorder import Sink
-from twin.render import DEFAULT_FRAME_HZ, FrameSink
+from twin.recording import RecordingOptions
+from twin.render import FrameSink
 from twin.rerun_sink import APPLICATION_ID, RerunSink, default_blueprint
 from twin.simulation import Setup
-
-DEFAULT_GRPC_PORT = 9876
-DEFAULT_WEB_PORT = 9090
-
-
-@dataclass(frozen=True)
-class RecordingOptions:
-    """What to record and where.
-
-    Attributes:
-        rrd: Rerun recording file, or None.
-        mcap: MCAP file, or None.
-        serve: host a Rerun gRPC server and web viewer (on 127.0.0.1).
-        connect: URL of a running Rerun viewer to stream to ("" for Rerun's default), or None.
-        spawn: start a native Rerun viewer and stream to it.
-        realtime: pace the simulation to wall-clock time.
-        render: render camera frames for the recordings.
-        frame_hz: frames per simulated second.
-        grpc_port, web_port: ports of ``serve``.
-    """
-
-    rrd: Path | None = None
-    mcap: Path | None = None
-    serve: bool = False
-    connect: str | None = None
-    spawn: bool = False
-    realtime: bool = False
-    render: bool = True
-    frame_hz: float = DEFAULT_FRAME_HZ
-    grpc_port: int = DEFAULT_GRPC_PORT
-    web_port: int = DEFAULT_WEB_PORT
-
-    @property
-    def rerun(self) -> bool:
-        return bool(self.rrd or self.serve or self.spawn or self.connect is not None)
-
-    @property
-    def live(self) -> bool:
-        """Whether someone watches as it happens (then blocks are sent more often)."""
-        return self.serve or self.spawn or self.connect is not None or self.realtime
 
 
 class RealtimePacer(Sink):

@@ -48,37 +48,38 @@ def _time(times_s) -> list[rr.TimeColumn]:
 
 
 def default_blueprint(axes: Sequence[str], controller_signals: Sequence[str]) -> rrb.Blueprint:
-    """The layout a run opens with: a tab per axis of time series, energy and contour, and the
-    XY path, the camera and the 3D twin beside them.
+    """The layout a run opens with.
+
+    Left, in tabs: per axis, reference vs measured position, the tracking error in um, the force
+    command and the current; per axis, the controller's internals, one plot each, grouped
+    (sliding variables, adaptive gains, uncertainty states, compensator, then the rest); the
+    cumulative energy and the contour error. Right: the X-Y tool path, the camera, the 3D twin.
+    The time panel follows the newest data, so a live run is seen as it happens.
 
     Args:
         axes: axis names.
         controller_signals: the controller's axis-prefixed signal names (``x1/k_hat_1_s``).
     """
+    order = [name for names in SIGNAL_GROUPS.values() for name in names]
     tabs = []
     for axis in axes:
-        own = [name.split("/", 1)[1] for name in controller_signals if name.startswith(f"{axis}/")]
-        views = [
+        tabs.append(rrb.Vertical(
             rrb.TimeSeriesView(name=f"{axis} position [m]", contents=[f"{axis}/ref/pos_m", f"{axis}/meas/pos_m"]),
             rrb.TimeSeriesView(name=f"{axis} tracking error [um]",
                                contents=[f"{axis}/error_um", f"{axis}/table_error_um"]),
             rrb.TimeSeriesView(name=f"{axis} force command [N]", contents=[f"{axis}/force_cmd_N"]),
             rrb.TimeSeriesView(name=f"{axis} current [A]", contents=[f"{axis}/current_A"]),
-        ]
-        grouped = set()
-        for title, names in SIGNAL_GROUPS.items():
-            present = [n for n in names if n in own]
-            if present:
-                grouped.update(present)
-                views.append(rrb.TimeSeriesView(name=f"{axis} {title}",
-                                                contents=[f"{axis}/ctrl/{n}" for n in present]))
-        rest = [n for n in own if n not in grouped]
-        if rest:
-            views.append(rrb.TimeSeriesView(name=f"{axis} internals", contents=[f"{axis}/ctrl/{n}" for n in rest]))
-        tabs.append(rrb.Vertical(*views, name=axis))
-    tabs.append(rrb.Vertical(rrb.TimeSeriesView(name="cumulative energy [J]", origin="energy"),
+            name=axis))
+    for axis in axes:
+        own = [name.split("/", 1)[1] for name in controller_signals if name.startswith(f"{axis}/")]
+        own.sort(key=lambda n: order.index(n) if n in order else len(order))
+        if own:
+            tabs.append(rrb.Grid(*(rrb.TimeSeriesView(name=f"{axis} {n}", contents=[f"{axis}/ctrl/{n}"]) for n in own),
+                                 name=f"{axis} internals"))
+    tabs.append(rrb.Vertical(rrb.TimeSeriesView(name="cumulative electrical energy [J]", origin="energy"),
                              rrb.TimeSeriesView(name="contour error [um]", contents=["xy/contour_error_um"]),
                              name="energy & contour"))
+    eye = rrb.EyeControls3D(position=[0.75, -0.85, 0.6], look_target=[0.0, 0.0, 0.05], eye_up=[0.0, 0.0, 1.0])
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Tabs(*tabs),
@@ -86,10 +87,11 @@ def default_blueprint(axes: Sequence[str], controller_signals: Sequence[str]) ->
                 rrb.Spatial2DView(name="X-Y tool path [mm]", origin="xy",
                                   contents=["xy/reference_path", "xy/tool", "xy/reference"]),
                 rrb.Spatial2DView(name="camera", origin="camera"),
-                rrb.Spatial3DView(name="3D twin", origin="world"),
+                rrb.Spatial3DView(name="3D twin", origin="world", eye_controls=eye),
             ),
             column_shares=[3, 2],
         ),
+        rrb.TimePanel(timeline=TIMELINE, play_state="following", state="collapsed"),
         collapse_panels=True,
     )
 
@@ -110,10 +112,7 @@ def _log_geometry(rec: rr.RecordingStream, model: mujoco.MjModel) -> None:
         elif g.kind in ("sphere", "ellipsoid"):
             half = [g.size[0]] * 3 if g.kind == "sphere" else g.size
             shape = rr.Ellipsoids3D(half_sizes=[half], colors=[color], fill_mode="solid")
-        elif g.kind == "plane":
-            shape = rr.Boxes3D(half_sizes=[[g.size[0], g.size[1], 1e-4]], colors=[[60, 64, 70, 255]],
-                               fill_mode="solid")
-        else:        # meshes, hfields, SDFs: not drawn in the Rerun twin
+        else:        # planes (the floor), meshes, hfields, SDFs: not drawn in the Rerun twin
             continue
         rec.log(path, shape, static=True)
 

@@ -22,9 +22,9 @@ import mujoco
 from control import CONTROLLERS, DEFAULT_PARAMS_FILE
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import Terminated, TwinError
-from twin.observe import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, Recorders, RecordingOptions
 from twin.plant import AXES, DEFAULT_MODEL
 from twin.profiles import PROFILES
+from twin.recording import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, RecordingOptions
 from twin.render import DEFAULT_FRAME_HZ
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
 from twin.simulation import RunConfig, Setup, build_controller, prepare, run
@@ -260,11 +260,15 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         controller = build_controller(setup)
         params_path = args.params or DEFAULT_PARAMS_FILE
-        recorders = Recorders(setup, options, controller.signal_names, params_path.read_text())
-        if recorders.viewer_url:
-            print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
-        result, report = run(setup, recorders.sinks, controller, recorders.block_steps)
-        recorders.close()
+        if options.any:
+            from twin.observe import Recorders  # imports Rerun and Foxglove: only when recording
+            recorders = Recorders(setup, options, controller.signal_names, params_path.read_text())
+            if recorders.viewer_url:
+                print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
+            result, report = run(setup, recorders.sinks, controller, recorders.block_steps)
+            recorders.close()
+        else:
+            result, report = run(setup, (), controller)
         if args.metrics_json is not None:
             try:
                 write_json_atomic(args.metrics_json, report)

@@ -6,13 +6,14 @@ target: at most 1.5x the run without them). Two measures: the whole command as a
 (a subprocess, imports included), and the closed-loop run alone (in this process, after imports
 and set-up). Prints tables and JSON and writes docs/recording-benchmark.md.
 
-    python scripts/bench_recording.py [--duration 2.6] [--repeat 3]
+    python scripts/bench_recording.py [--duration 10] [--repeat 3]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import subprocess
@@ -52,7 +53,7 @@ def _timed_command(duration: float, options: list[str]) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--duration", type=float, default=2.6, help="simulated seconds per run (default 2.6, the main run)")
+    p.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run (default 10)")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--out", type=Path, default=DOCS / "recording-benchmark.md")
     args = p.parse_args(argv)
@@ -66,9 +67,13 @@ def main(argv: list[str] | None = None) -> int:
         files = ["--rrd", str(tmp / "c.rrd"), "--mcap", str(tmp / "c.mcap")]
         flags = {"no recording": [], "--rrd --mcap --no-render": [*files, "--no-render"],
                  "--rrd --mcap (renders)": files}
-        command = {name: min(_timed_command(args.duration, f) for _ in range(args.repeat)) for name, f in flags.items()}
-        loop = {name: min(_timed_run(args.duration, opts) for _ in range(args.repeat))
-                for name, opts in cases.items()}
+        # interleaved repeats, best of each: the machine's load drifts less between the cases
+        command = {name: math.inf for name in cases}
+        loop = {name: math.inf for name in cases}
+        for _ in range(args.repeat):
+            for name in cases:
+                command[name] = min(command[name], _timed_command(args.duration, flags[name]))
+                loop[name] = min(loop[name], _timed_run(args.duration, cases[name]))
         sizes = {name: sum(os.path.getsize(f) for f in (opts.rrd, opts.mcap) if f) for name, opts in cases.items()}
     rows = [[name, f"{command[name]:.3f}", f"{command[name] / command['no recording']:.2f}", f"{loop[name]:.3f}",
              f"{loop[name] / loop['no recording']:.2f}", f"{sizes[name] / 1e6:.1f}"] for name in cases]

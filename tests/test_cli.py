@@ -6,8 +6,7 @@ import json
 
 import pytest
 
-from conftest import model_variant, run_cli
-from test_contract import _rename_joint
+from conftest import run_cli
 
 AXIS_KEYS = {"max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
              "table_mean_abs_error_m", "input_std_N"}
@@ -79,49 +78,6 @@ def test_csv_trajectory(tmp_path):
     proc = run_cli("--trajectory", str(csv), "--metrics-json", str(out))
     assert proc.returncode == 0, proc.stderr
     assert json.loads(out.read_text())["trajectory"] == str(csv)
-
-
-def _bad_csv(tmp_path):
-    path = tmp_path / "bad.csv"
-    path.write_text("t,x1,x2\n0,0,0\n0.001,nan,0\n")
-    return str(path)
-
-
-def _broken_model(tmp_path):
-    path = tmp_path / "broken.xml"
-    path.write_text("<mujoco><worldbody>")
-    return str(path)
-
-
-@pytest.mark.parametrize(("args", "message"), [
-    (["--controller", "pid"], "invalid choice: 'pid'"),
-    (["--duration", "-1"], "must be a positive"),
-    (["--duration", "0"], "must be a positive"),
-    (["--duration", "abc"], "is not a number"),
-    (["--duration", "nan"], "must be a positive"),
-    (["--disturbance", "1,2,3"], "must be one force or 2"),
-    (["--seed", "-4"], "must be >= 0"),
-    (["--bogus"], "unrecognized arguments: --bogus"),
-    (["--trajectory", "spiral"], "unknown trajectory 'spiral'"),
-    (["--model", "/no/such/model.xml"], "model file not found"),
-    (["--model", "{broken}"], "cannot load MJCF"),
-    (["--model", "{renamed}"], "slide joint 'x1' is missing"),
-    (["--trajectory", "{bad_csv}"], "NaN and Inf are not allowed"),
-    (["--params", "/no/such/params.toml"], "cannot read parameter file"),
-    (["--scenario", "paper-lab"], "invalid choice: 'paper-lab'"),
-    (["--reference-input", "plant"], "invalid choice: 'plant'"),
-    (["--switching-factor", "2"], "invalid choice: 2.0"),
-    (["--preset", "table9"], "unknown gain preset 'table9'"),
-])
-def test_errors_are_one_line_with_status_2(tmp_path, args, message):
-    subst = {"{broken}": _broken_model(tmp_path), "{bad_csv}": _bad_csv(tmp_path),
-             "{renamed}": str(model_variant(tmp_path, _rename_joint("x1", "x_axis")))}
-    out = tmp_path / "m.json"
-    proc = run_cli(*[subst.get(a, a) for a in args], "--metrics-json", str(out))
-    assert proc.returncode == 2
-    assert message in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
-    assert not out.exists()
 
 
 def test_trajectory_beyond_travel_is_refused(tmp_path):

@@ -121,3 +121,139 @@ def test_timestep_that_does_not_divide_the_period_is_refused_at_load(tmp_path):
         FeedDrive(path)
     assert str(path) in str(info.value)
     assert run_cli("--model", str(path), "--describe").returncode == 2
+
+
+def _csv(tmp_path, text, name="bad.csv"):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def _rows(times, x1=lambda t: 0.0):
+    return "t,x1,x2\n" + "".join(f"{t!r},{x1(t)!r},0\n" for t in times)
+
+
+def _ms(n):
+    """n sample times 1 ms apart [s]."""
+    return [k * 1e-3 for k in range(n)]
+
+
+def _model(tmp_path, edit):
+    return str(model_variant(tmp_path, edit))
+
+
+def _set_attr(tag, name, **attrs):
+    def edit(root):
+        for el in root.iter(tag):
+            if el.get("name") == name:
+                el.attrib.update(attrs)
+    return edit
+
+
+def _drop(tag, name):
+    def edit(root):
+        for parent in root.iter():
+            for el in list(parent):
+                if el.tag == tag and el.get("name") == name:
+                    parent.remove(el)
+    return edit
+
+
+def _rename_all(old, new):
+    def edit(root):
+        for el in root.iter():
+            for attr in ("name", "joint", "tendon1"):
+                if el.get(attr) == old:
+                    el.set(attr, new)
+    return edit
+
+
+def _zero_lead(root):
+    for fixed in root.iter("fixed"):
+        if fixed.get("name") == "screw1":
+            fixed[1].set("coef", "0")
+
+
+BAD_INPUTS = {
+    # model files
+    "missing model": (lambda d: ["--model", str(d / "absent.xml")], "model file not found"),
+    "binary model": (lambda d: ["--model", _csv(d, "\x00\x01garbage", "bin.xml")], "cannot load MJCF"),
+    "XML that does not parse": (lambda d: ["--model", _csv(d, "<mujoco><worldbody>", "broken.xml")],
+                                "cannot load MJCF"),
+    "joint missing": (lambda d: ["--model", _model(d, _rename_all("x2", "y"))], "slide joint 'x2' is missing"),
+    "tendon renamed": (lambda d: ["--model", _model(d, _rename_all("screw1", "ballscrew1"))],
+                       "fixed tendon 'screw1' is missing"),
+    "actuator missing": (lambda d: ["--model", _model(d, _drop("motor", "motor1"))], "actuator 'motor1' is missing"),
+    "wrong joint type": (lambda d: ["--model", _model(d, _set_attr("joint", "rotor1", type="slide"))],
+                         "joint 'rotor1' must be a hinge joint"),
+    "zero lead": (lambda d: ["--model", _model(d, _zero_lead)], "gives a lead of 0 m"),
+    # trajectory files
+    "empty CSV": (lambda d: ["--trajectory", _csv(d, "")], "empty trajectory file"),
+    "CSV with NaN": (lambda d: ["--trajectory", _csv(d, _rows(_ms(8)).replace(",0.0,", ",nan,", 1))],
+                     "NaN and Inf are not allowed"),
+    "CSV with Inf": (lambda d: ["--trajectory", _csv(d, _rows(_ms(8)).replace(",0.0,", ",inf,", 1))],
+                     "NaN and Inf are not allowed"),
+    "non-monotonic time": (lambda d: ["--trajectory", _csv(d, _rows([0, 1e-3, 3e-3, 2e-3, 4e-3, 5e-3, 6e-3]))],
+                           "not strictly increasing"),
+    "duplicated time": (lambda d: ["--trajectory", _csv(d, _rows([0, 1e-3, 2e-3, 2e-3, 3e-3, 4e-3, 5e-3]))],
+                        "not strictly increasing"),
+    "too few samples": (lambda d: ["--trajectory", _csv(d, _rows([0, 1e-3, 2e-3]))], "at least 6"),
+    "beyond the travel": (lambda d: ["--trajectory", _csv(d, _rows(_ms(301), lambda t: t))],
+                          "beyond its travel"),
+    # parameter files
+    "unknown key": (lambda d: ["--params", str(_params(d, "xi = 1.3e6", "xii = 1.3e6"))], "unknown key 'xii'"),
+    "wrong type": (lambda d: ["--params", str(_params(d, "xi = 1.3e6", 'xi = "fast"'))], "xi must be a number"),
+    "non-positive gain": (lambda d: ["--params", str(_params(d, "alpha = 10.0 ", "alpha = -10.0 "))],
+                          "alpha must be positive"),
+    # options
+    "serve and spawn": (lambda d: ["--serve", "--spawn"], "choose one"),
+    "describe and record": (lambda d: ["--describe", "--rrd", str(d / "x.rrd")], "drop the recording options"),
+    "negative duration": (lambda d: ["--duration", "-1"], "must be a positive"),
+    "zero duration": (lambda d: ["--duration", "0"], "must be a positive"),
+    "duration not a number": (lambda d: ["--duration", "ten"], "is not a number"),
+    "NaN duration": (lambda d: ["--duration", "nan"], "must be a positive"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUTS))
+def test_bad_input_is_one_line_status_2_and_leaves_no_outputs(tmp_path, case):
+    """Every bad input: exit 2, one line naming the problem, no traceback, and none of the
+    requested outputs (metrics, Rerun, MCAP) written."""
+    make_args, message = BAD_INPUTS[case]
+    outputs = [tmp_path / "m.json", tmp_path / "run.rrd", tmp_path / "run.mcap"]
+    args = make_args(tmp_path)
+    recording = [] if "--describe" in args else ["--rrd", str(outputs[1]), "--mcap", str(outputs[2])]
+    proc = run_cli(*args, "--metrics-json", str(outputs[0]), *recording)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert not any(p.exists() for p in outputs)
+
+
+def test_divergence_finishes_the_recordings_with_a_failure_status(tmp_path):
+    """A run that blows up stops at once, writes its metrics marked diverged and closes both
+    recordings, readable, with the failure recorded."""
+    import rerun as rr
+    from mcap.reader import make_reader
+    params = _params(tmp_path, "velocity_bandwidth_hz = 150.0", "velocity_bandwidth_hz = 1e6")
+    out, rrd, mcap = tmp_path / "m.json", tmp_path / "d.rrd", tmp_path / "d.mcap"
+    proc = run_cli("--controller", "cascade", "--params", str(params), "--metrics-json", str(out),
+                   "--rrd", str(rrd), "--mcap", str(mcap), "--no-render")
+    assert proc.returncode == 1 and "diverged at t = " in proc.stderr
+    assert json.loads(out.read_text())["status"] == "diverged"
+    statuses = [c.to_record_batch().column("TextDocument:text").to_pylist()
+                for c in rr.chunk.RrdReader(str(rrd)).stream() if c.entity_path == "/run/status"]
+    assert statuses and statuses[0][0] == ["diverged"]
+    with open(mcap, "rb") as fh:
+        meta = {m.name: m.metadata for m in make_reader(fh).iter_metadata()}
+    assert meta["status"]["status"] == "diverged"
+
+
+def test_saturated_current_for_long_stops_the_run(tmp_path):
+    """A gain so high that the command chatters between the current limits is stopped after
+    0.5 s at the limit, instead of being reported ok."""
+    params = _params(tmp_path, "k = 1000.0          #", "k = 1e8          #")
+    out = tmp_path / "m.json"
+    proc = run_cli("--controller", "smcu", "--params", str(params), "--metrics-json", str(out))
+    assert proc.returncode == 1 and "at the drive's limit (10 A) for 0.5 s" in proc.stderr
+    assert json.loads(out.read_text())["status"] == "diverged"

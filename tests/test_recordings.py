@@ -154,5 +154,18 @@ def test_serve_prints_the_viewer_url_serves_it_and_stops_on_ctrl_c():
             assert response.status == 200 and b"rerun" in response.read().lower()
     finally:
         proc.send_signal(signal.SIGINT)
-        _, stderr = proc.communicate(timeout=30)
+        try:
+            _, stderr = proc.communicate(timeout=30)
+        finally:
+            proc.kill()        # never leave a server holding the ports
     assert proc.returncode == 0, stderr
+
+
+def test_serve_on_a_busy_port_is_a_one_line_error():
+    import socket
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 9988))
+        busy.listen()
+        proc = run_cli("--serve", "--duration", "0.1", "--grpc-port", "9988", "--web-port", "9188")
+    assert proc.returncode == 2 and "port 9988 is not free" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

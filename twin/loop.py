@@ -40,6 +40,9 @@ TRACKING_ERROR_BOUND_M = 0.01
 loop is lost: the run stops instead of reporting numbers of a machine crashing into its stops."""
 FORCE_BOUND_N = 1e9
 """A force command beyond 1 GN, or not a number, means the controller blew up."""
+SATURATION_LIMIT_S = 0.5
+"""A current held at the drive's limit for 0.5 s without a break (2500 periods) means the loop
+has lost authority (a bang-bang chattering controller, or one winding up against the limit)."""
 
 
 @dataclass(frozen=True)
@@ -123,9 +126,12 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
             snap_times.clear()
             snap_qpos.clear()
 
+    limits = [lim * (1.0 - 1e-9) for lim in drive.current_limits_A]
+    saturated = [0] * len(limits)
+    saturation_steps = round(SATURATION_LIMIT_S / period_s)
     stop: list[str] = []
-    try:
-        with _signals_stop_the_loop(stop):
+    with _signals_stop_the_loop(stop):
+        try:
             for start in range(0, n_steps, block_steps):
                 nb = min(block_steps, n_steps - start)
                 t = (start + np.arange(nb)) * period_s
@@ -144,6 +150,14 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                         status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
                         break
                     current = drive.apply(u, plant)
+                    for k, (c, lim) in enumerate(zip(current, limits)):
+                        saturated[k] = saturated[k] + 1 if not -lim < c < lim else 0
+                    if max(saturated) >= saturation_steps:
+                        k = saturated.index(max(saturated))
+                        status, message = "diverged", (
+                            f"simulation diverged at t = {t[j]:.4f} s: the current of axis {k + 1} has been at the "
+                            f"drive's limit ({drive.current_limits_A[k]:g} A) for {SATURATION_LIMIT_S:g} s")
+                        break
                     table_pos, table_vel = plant.table_positions(), plant.table_velocities()
                     plant.step(nsub)
                     table_acc = [(v1 - v0) / period_s for v1, v0 in zip(plant.table_velocities(), table_vel)]
@@ -162,20 +176,20 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                                f"MuJoCo warning {', '.join(warnings)}")
                 if status != "ok" or stop:
                     break
-        if status == "ok" and stop:
-            status, signal_name = "interrupted", stop[0]
-    except KeyboardInterrupt as exc:    # outside the main thread, signals arrive as exceptions
-        flush()
-        status, signal_name = "interrupted", getattr(exc, "signal_name", "SIGINT")
-    except ArithmeticError as exc:      # e.g. an overflow inside a control law
-        flush()
-        status = "diverged"
-        message = f"simulation diverged at t = {done * period_s:.4f} s: {type(exc).__name__} ({exc})"
-    finally:
-        if status == "interrupted":
-            message = f"interrupted by {signal_name} at t = {done * period_s:.4f} s"
-        for sink in sinks:
-            sink.close(status)
+            if status == "ok" and stop:
+                status, signal_name = "interrupted", stop[0]
+        except KeyboardInterrupt as exc:    # outside the main thread, signals arrive as exceptions
+            flush()
+            status, signal_name = "interrupted", getattr(exc, "signal_name", "SIGINT")
+        except ArithmeticError as exc:      # e.g. an overflow inside a control law
+            flush()
+            status = "diverged"
+            message = f"simulation diverged at t = {done * period_s:.4f} s: {type(exc).__name__} ({exc})"
+        finally:
+            if status == "interrupted":
+                message = f"interrupted by {signal_name} at t = {done * period_s:.4f} s"
+            for sink in sinks:
+                sink.close(status)
     return RunResult(status, done, message, signal_name)
 
 

@@ -27,17 +27,18 @@ def _value(f: dataclasses.Field, value: Any, where: str, source: str):
     choices = f.metadata.get("choices")
     if choices is not None:
         numeric = all(isinstance(c, float) for c in choices)
-        ok = (not isinstance(value, bool) and isinstance(value, (int, float)) and float(value) in choices) \
-            if numeric else value in choices
+        ok = (not isinstance(value, bool) and isinstance(value, (int, float)) and value in choices) \
+            if numeric else (isinstance(value, str) and value in choices)
         if not ok:
             allowed = ", ".join(f"{c:g}" if numeric else f'"{c}"' for c in choices)
             raise ParameterError(f"{source}: [{where}] {name} must be one of {allowed}, got {value!r}")
         return float(value) if numeric else value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{source}: [{where}] {name} must be a number, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
+    number = float(value) if isinstance(value, float) or abs(value) < 2**1023 else math.inf
+    if not (math.isfinite(number) and number > 0):
         raise ParameterError(f"{source}: [{where}] {name} must be positive and finite, got {value!r}")
-    return float(value)
+    return number
 
 
 def _table(table: Any, where: str, source: str) -> dict:

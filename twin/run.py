@@ -12,6 +12,7 @@ import json
 import math
 import os
 import signal
+import socket
 import sys
 import tempfile
 import time
@@ -208,6 +209,16 @@ def check_output_path(path: Path) -> None:
         raise TwinError(f"{path}: directory {parent} is not writable")
 
 
+def check_port_free(port: int, option: str) -> None:
+    """Refuse a port another program already listens on (raises TwinError)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # a socket in TIME_WAIT is free
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError as exc:
+            raise TwinError(f"port {port} is not free ({exc.strerror or exc}); choose another with {option}") from None
+
+
 def write_json_atomic(path: Path, payload: dict) -> None:
     """Write JSON so that a reader never sees a half-written file.
 
@@ -252,8 +263,12 @@ def main(argv: list[str] | None = None) -> int:
                                frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port)
     previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
-        if args.metrics_json is not None:
-            check_output_path(args.metrics_json)
+        for path in (args.metrics_json, args.rrd, args.mcap):
+            if path is not None:
+                check_output_path(path)
+        if options.serve:
+            check_port_free(options.grpc_port, "--grpc-port")
+            check_port_free(options.web_port, "--web-port")
         setup = prepare(config)
         if args.describe:
             print(describe(setup))
@@ -262,7 +277,10 @@ def main(argv: list[str] | None = None) -> int:
         params_path = args.params or DEFAULT_PARAMS_FILE
         if options.any:
             from twin.observe import Recorders  # imports Rerun and Foxglove: only when recording
-            recorders = Recorders(setup, options, controller.signal_names, params_path.read_text())
+            try:
+                recorders = Recorders(setup, options, controller.signal_names, params_path.read_text())
+            except (OSError, RuntimeError) as exc:  # a recorder that cannot start (a port, a viewer)
+                raise TwinError(f"cannot start the recorders: {' '.join(str(exc).split())}") from None
             if recorders.viewer_url:
                 print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
             result, report = run(setup, recorders.sinks, controller, recorders.block_steps)
@@ -292,8 +310,8 @@ def main(argv: list[str] | None = None) -> int:
     if options.serve:
         print("serving the recording; Ctrl-C to stop", flush=True)
         try:
-            while True:
-                time.sleep(3600)
+            while True:          # short sleeps: a signal delivered to one of Rerun's threads still
+                time.sleep(0.2)  # reaches the main thread's handler at the next wake-up
         except KeyboardInterrupt:
             pass
     return 0

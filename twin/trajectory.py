@@ -217,14 +217,22 @@ def load_csv(path: str | Path) -> Trajectory:
                               f"{CSV_MAX_SPACING_S:g} s is allowed (too coarse to follow)")
 
     pos, vel, acc = [], [], []
-    for i, axis in enumerate(AXES, start=1):
-        p = smooth_fit(t, col[axis])
-        v = smooth_fit(t, col[f"v{i}"]) if f"v{i}" in col else p.derivative(1)
-        a = smooth_fit(t, col[f"a{i}"]) if f"a{i}" in col else v.derivative(1)
-        pos.append(p)
-        vel.append(v)
-        acc.append(a)
-    return Trajectory(str(path), float(t[-1]), tuple(pos), tuple(vel), tuple(acc))
+    try:
+        for i, axis in enumerate(AXES, start=1):
+            p = smooth_fit(t, col[axis])
+            v = smooth_fit(t, col[f"v{i}"]) if f"v{i}" in col else p.derivative(1)
+            a = smooth_fit(t, col[f"a{i}"]) if f"a{i}" in col else v.derivative(1)
+            pos.append(p)
+            vel.append(v)
+            acc.append(a)
+    except (ValueError, np.linalg.LinAlgError) as exc:    # scipy cannot fit these samples
+        reason = " ".join(str(exc).split())
+        raise TrajectoryError(f"{path}: cannot fit a smooth path to the samples ({reason})") from None
+    trajectory = Trajectory(str(path), float(t[-1]), tuple(pos), tuple(vel), tuple(acc))
+    extent = trajectory.extent()
+    if not all(math.isfinite(v) for pair in extent for v in pair):
+        raise TrajectoryError(f"{path}: the fitted path is not finite (values too large)")
+    return trajectory
 
 
 def get_trajectory(spec: str) -> Trajectory:

@@ -60,7 +60,21 @@ def csv_texts(draw):
     return "\n".join([",".join(names), *rows])
 
 
-def _check_loaded(tr: Trajectory) -> None:
+def _load(loader, path, content):
+    """Write ``content`` and load it: the result, or None if the loader raised the project's error."""
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content)
+    try:
+        return loader(path)
+    except TwinError:
+        return None
+
+
+def _check_loaded(tr: Trajectory | None) -> None:
+    if tr is None:
+        return
     t = np.linspace(0.0, tr.duration_s, 50)
     pos, _, _ = tr.sample(t)
     assert np.all(np.isfinite(pos)) and tr.duration_s > 0
@@ -69,24 +83,13 @@ def _check_loaded(tr: Trajectory) -> None:
 @SETTINGS
 @given(text=st.one_of(valid_csv_texts(), csv_texts(), st.text(max_size=300)))
 def test_csv_loader_fuzz(tmp_path, text):
-    path = tmp_path / "fuzz.csv"
-    path.write_text(text)
-    try:
-        tr = load_csv(path)
-    except TwinError:
-        return
-    _check_loaded(tr)
+    _check_loaded(_load(load_csv, tmp_path / "fuzz.csv", text))
 
 
 @SETTINGS
 @given(data=st.binary(max_size=200))
 def test_csv_loader_fuzz_bytes(tmp_path, data):
-    path = tmp_path / "fuzz.csv"
-    path.write_bytes(data)
-    try:
-        _check_loaded(load_csv(path))
-    except TwinError:
-        pass
+    _check_loaded(_load(load_csv, tmp_path / "fuzz.csv", data))
 
 
 SHIPPED = DEFAULT_PARAMS_FILE.read_text().splitlines()
@@ -119,11 +122,8 @@ def mutated_params(draw):
 @SETTINGS
 @given(text=st.one_of(mutated_params(), st.text(max_size=200)))
 def test_params_loader_fuzz(tmp_path, text):
-    path = tmp_path / "params.toml"
-    path.write_text(text)
-    try:
-        params = load_params(path)
-    except TwinError:
+    params = _load(load_params, tmp_path / "params.toml", text)
+    if params is None:
         return
     for axis in params.plant.values():
         assert all(math.isfinite(v) and v > 0 for v in (axis.Je, axis.Be, axis.L, axis.Kmu))

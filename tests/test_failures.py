@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 
 from conftest import REPO, model_variant, run_cli
-from control import DEFAULT_PARAMS_FILE, AxisController, Controller
+from control import DEFAULT_PARAMS_FILE, AxisController, Controller, make_controller
 from twin.drive import Drive
 from twin.errors import ModelError, ParameterError
 from twin.loop import run_closed_loop
 from twin.params import load_params
 from twin.plant import FeedDrive
 from twin.profiles import SensingProfile
+from twin.recorder import Sink
 from twin.sensors import Encoder
 from twin.trajectory import get_trajectory
 
@@ -257,3 +258,36 @@ def test_saturated_current_for_long_stops_the_run(tmp_path):
     proc = run_cli("--controller", "smcu", "--params", str(params), "--metrics-json", str(out))
     assert proc.returncode == 1 and "at the drive's limit (10 A) for 0.5 s" in proc.stderr
     assert json.loads(out.read_text())["status"] == "diverged"
+
+
+def test_a_lost_loop_through_the_cli(tmp_path):
+    """A cascade that believes the axis weighs 1 g is far too weak: the error passes 10 mm, the
+    run stops there, exit 1, metrics marked diverged."""
+    params = _params(tmp_path, "Je = 88.08", "Je = 0.001")
+    out = tmp_path / "m.json"
+    proc = run_cli("--controller", "cascade", "--params", str(params), "--metrics-json", str(out))
+    assert proc.returncode == 1 and "the loop is lost" in proc.stderr
+    metrics = json.loads(out.read_text())
+    assert metrics["status"] == "diverged" and metrics["simulated_s"] < 1.0
+
+
+class _WarnOnce(Sink):
+    """Raises a MuJoCo warning in the plant after the first block, as an unstable step would."""
+
+    def __init__(self, plant):
+        self.plant = plant
+
+    def write(self, block):
+        import mujoco
+        self.plant.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 1
+
+
+def test_a_mujoco_warning_stops_the_run():
+    plant = FeedDrive()
+    drive = Drive([124.76, 200.22], [p.current_limit_A for p in plant.params])
+    sensor = Encoder(SensingProfile(), [0.01, 0.01], 2e-4, np.random.default_rng(0))
+    controller = make_controller("cascade", load_params(), 2e-4, {"x1": 1248.0, "x2": 2002.0})
+    result = run_closed_loop(plant, controller, drive, sensor, get_trajectory("nominal"), 2.0, (30.0, 30.0),
+                             [_WarnOnce(plant)], block_steps=1000)
+    assert result.status == "diverged" and "mjWARN_BADQACC" in result.message
+    assert result.steps == 1000

@@ -262,6 +262,9 @@ def main(argv: list[str] | None = None) -> int:
                                spawn=args.spawn, realtime=args.realtime, render=not args.no_render,
                                frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port)
     previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
+    # A shell starts background jobs with SIGINT ignored, and Python then keeps it ignored: make
+    # `kill -INT` (and Ctrl-C) end a run or a --serve session wherever it was started.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         for path in (args.metrics_json, args.rrd, args.mcap):
             if path is not None:

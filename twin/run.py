@@ -20,7 +20,7 @@ from pathlib import Path
 
 import mujoco
 
-from control import CONTROLLERS, DEFAULT_PARAMS_FILE
+from control import CONTROLLERS, DEFAULT_PARAMS_FILE, PAPER_CONTROLLERS
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import Terminated, TwinError
 from twin.plant import AXES, DEFAULT_MODEL
@@ -171,9 +171,10 @@ def _integrator(setup: Setup) -> str:
 
 def summary(report: dict) -> str:
     """Per-axis table of the metrics, errors in um."""
+    gains = f"gains {report['preset']}, " if report["controller"] in PAPER_CONTROLLERS else ""
     head = (f"{report['controller']} in {report['scenario']} on '{report['trajectory']}', "
             f"{report['simulated_s']:.3f} s simulated, d = {', '.join(f'{d:g}' for d in report['disturbance_N'])} N, "
-            f"gains {report['preset']}, status {report['status']}")
+            f"{gains}profile {report['profile']}, status {report['status']}")
     cols = (("max|e| um", "max_abs_error_m", 1e6), ("mean|e| um", "mean_abs_error_m", 1e6),
             ("rms(e) um", "rms_error_m", 1e6), ("table max um", "table_max_abs_error_m", 1e6),
             ("table mean um", "table_mean_abs_error_m", 1e6), ("std(u) N", "input_std_N", 1.0),
@@ -181,10 +182,18 @@ def summary(report: dict) -> str:
             ("E eq31 J", "energy_motion_J", 1.0))
     lines = [head, "axis" + "".join(f"{c[0]:>15}" for c in cols)]
     for axis, m in report["axes"].items():
-        lines.append(f"{axis:<4}" + "".join(f"{m[key] * scale:>15.4f}" for _, key, scale in cols))
+        lines.append(f"{axis:<4}" + "".join(f"{_cell(m[key], scale):>15}" for _, key, scale in cols))
     lines.append(f"total energy: electrical {report['energy_electrical_J']:.3f} J (without regeneration "
                  f"{report['energy_no_regen_J']:.3f} J), motion eq. (31) {report['energy_motion_J']:.3f} J")
     return "\n".join(lines)
+
+
+def _cell(value: float | None, scale: float) -> str:
+    """A summary number: four decimals, or six significant digits when that does not fit."""
+    if value is None or not math.isfinite(value):
+        return "-"
+    text = f"{value * scale:.4f}"
+    return text if len(text) <= 13 else f"{value * scale:.6g}"
 
 
 def _finite(value):
@@ -325,4 +334,8 @@ def _raise_terminated(signum, frame):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except BrokenPipeError:     # `python -m twin.run | head`: the reader left, nothing is wrong
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.exit(0)

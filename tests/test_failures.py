@@ -213,6 +213,10 @@ BAD_INPUTS = {
     "zero duration": (lambda d: ["--duration", "0"], "must be a positive"),
     "duration not a number": (lambda d: ["--duration", "ten"], "is not a number"),
     "NaN duration": (lambda d: ["--duration", "nan"], "must be a positive"),
+    # outputs
+    "unwritable Rerun file": (lambda d: ["--rrd", "/proc/twin.rrd"], "/proc/twin.rrd: cannot write"),
+    "unwritable MCAP file": (lambda d: ["--mcap", "/proc/twin.mcap"], "/proc/twin.mcap: cannot write"),
+    "MCAP path is a directory": (lambda d: ["--mcap", str(d)], "is a directory"),
 }
 
 
@@ -224,7 +228,7 @@ def test_bad_input_is_one_line_status_2_and_leaves_no_outputs(tmp_path, case):
     outputs = [tmp_path / "m.json", tmp_path / "run.rrd", tmp_path / "run.mcap"]
     args = make_args(tmp_path)
     recording = [] if "--describe" in args else ["--rrd", str(outputs[1]), "--mcap", str(outputs[2])]
-    proc = run_cli(*args, "--metrics-json", str(outputs[0]), *recording)
+    proc = run_cli("--metrics-json", str(outputs[0]), *recording, *args)    # the case's own options win
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr

@@ -208,14 +208,27 @@ def _finite(value):
 
 
 def check_output_path(path: Path) -> None:
-    """Refuse, before anything runs, an output path that cannot be written (raises TwinError)."""
+    """Refuse, before anything runs, an output path that cannot be written (raises TwinError).
+
+    Missing parent directories are fine (they are created); the file itself is opened once for
+    writing, without truncating what is there, and removed again if it did not exist.
+    """
     if path.is_dir():
         raise TwinError(f"{path}: is a directory, not a file")
-    parent = path.parent if str(path.parent) else Path(".")
-    if parent.exists() and not parent.is_dir():
+    parent = next((p for p in path.parents if p.exists()), Path("."))
+    if not parent.is_dir():
         raise TwinError(f"{path}: {parent} is not a directory")
-    if parent.exists() and not os.access(parent, os.W_OK):
+    if not os.access(parent, os.W_OK):
         raise TwinError(f"{path}: directory {parent} is not writable")
+    if path.parent.exists():
+        existed = path.exists()
+        try:
+            with path.open("a"):
+                pass
+        except OSError as exc:
+            raise TwinError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        if not existed:
+            path.unlink()
 
 
 def check_port_free(port: int, option: str) -> None:

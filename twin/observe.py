@@ -5,6 +5,7 @@ Importing this module imports Rerun and the Foxglove SDK; a run without recordin
 
 from __future__ import annotations
 
+import socket
 import time
 import urllib.parse
 
@@ -18,6 +19,19 @@ from twin.recording import RecordingOptions
 from twin.render import FrameSink
 from twin.rerun_sink import APPLICATION_ID, RerunSink, default_blueprint
 from twin.simulation import Setup
+
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
+"""Where a Rerun viewer listens by default."""
+
+
+def _check_listening(url: str) -> None:
+    """Refuse to stream to a URL where nothing listens (Rerun would drop the data silently)."""
+    parsed = urllib.parse.urlparse(url.removeprefix("rerun+"))
+    host, port = parsed.hostname or "127.0.0.1", parsed.port or 9876
+    try:
+        socket.create_connection((host, port), timeout=2.0).close()
+    except OSError as exc:
+        raise OSError(f"no Rerun viewer listens at {url} ({exc.strerror or exc}); start one with `rerun`") from None
 
 
 class RealtimePacer(Sink):
@@ -70,10 +84,12 @@ class Recorders:
             server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=options.grpc_port)
             sinks.append(server)
         if options.spawn:
-            rr.spawn(port=options.grpc_port, connect=False)
+            rr.spawn(port=options.grpc_port, connect=False, recording=rec)
             sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{options.grpc_port}/proxy"))
         if options.connect is not None:
-            sinks.append(rr.GrpcSink(options.connect) if options.connect else rr.GrpcSink())
+            url = options.connect or DEFAULT_CONNECT_URL
+            _check_listening(url)
+            sinks.append(rr.GrpcSink(url))
         rec.set_sinks(*sinks, default_blueprint=blueprint)
         if options.serve:
             rr.serve_web_viewer(web_port=options.web_port, open_browser=False, connect_to=server.uri)

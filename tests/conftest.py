@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from control import DEFAULT_PARAMS_FILE
 from twin.plant import DEFAULT_MODEL, FeedDrive
 
 REPO = Path(__file__).resolve().parent.parent
@@ -25,6 +26,15 @@ def model_variant(tmp_path: Path, edit, name: str = "variant.xml") -> Path:
     edit(tree.getroot())
     path = tmp_path / name
     tree.write(path)
+    return path
+
+
+def params_variant(tmp_path: Path, old: str, new: str) -> Path:
+    """A copy of the shipped parameter file with its first ``old`` replaced by ``new``, as a user edits it."""
+    text = DEFAULT_PARAMS_FILE.read_text()
+    assert old in text
+    path = tmp_path / "params.toml"
+    path.write_text(text.replace(old, new, 1))
     return path
 
 

@@ -12,8 +12,8 @@ import time
 import numpy as np
 import pytest
 
-from conftest import REPO, model_variant, run_cli
-from control import DEFAULT_PARAMS_FILE, AxisController, Controller, make_controller
+from conftest import REPO, model_variant, params_variant, run_cli
+from control import AxisController, Controller, make_controller
 from twin.drive import Drive
 from twin.errors import ModelError, ParameterError
 from twin.loop import run_closed_loop
@@ -25,18 +25,10 @@ from twin.sensors import Encoder
 from twin.trajectory import get_trajectory
 
 
-def _params(tmp_path, old, new):
-    text = DEFAULT_PARAMS_FILE.read_text()
-    assert old in text
-    path = tmp_path / "params.toml"
-    path.write_text(text.replace(old, new, 1))
-    return path
-
-
 def test_a_blown_up_controller_stops_the_run_with_a_failure_status(tmp_path):
     """A 1 MHz velocity loop goes unstable: the run stops, says when and why, and still writes
     its metrics, marked diverged, and exits 1."""
-    params = _params(tmp_path, "velocity_bandwidth_hz = 150.0", "velocity_bandwidth_hz = 1e6")
+    params = params_variant(tmp_path, "velocity_bandwidth_hz = 150.0", "velocity_bandwidth_hz = 1e6")
     out = tmp_path / "m.json"
     proc = run_cli("--controller", "cascade", "--params", str(params), "--metrics-json", str(out))
     assert proc.returncode == 1
@@ -111,7 +103,7 @@ def test_metrics_path_is_checked_before_the_run(tmp_path):
 
 def test_kbar_that_overflows_cosh_is_refused(tmp_path):
     with pytest.raises(ParameterError, match=r"kbar\*e_max = .* overflows cosh"):
-        load_params(_params(tmp_path, "kbar = 1.3169578969e5", "kbar = 1e10"))
+        load_params(params_variant(tmp_path, "kbar = 1.3169578969e5", "kbar = 1e10"))
 
 
 def test_timestep_that_does_not_divide_the_period_is_refused_at_load(tmp_path):
@@ -202,9 +194,9 @@ BAD_INPUTS = {
     "beyond the travel": (lambda d: ["--trajectory", _csv(d, _rows(_ms(301), lambda t: t))],
                           "beyond its travel"),
     # parameter files
-    "unknown key": (lambda d: ["--params", str(_params(d, "xi = 1.3e6", "xii = 1.3e6"))], "unknown key 'xii'"),
-    "wrong type": (lambda d: ["--params", str(_params(d, "xi = 1.3e6", 'xi = "fast"'))], "xi must be a number"),
-    "non-positive gain": (lambda d: ["--params", str(_params(d, "alpha = 10.0 ", "alpha = -10.0 "))],
+    "unknown key": (lambda d: ["--params", str(params_variant(d, "xi = 1.3e6", "xii = 1.3e6"))], "unknown key 'xii'"),
+    "wrong type": (lambda d: ["--params", str(params_variant(d, "xi = 1.3e6", 'xi = "fast"'))], "xi must be a number"),
+    "non-positive gain": (lambda d: ["--params", str(params_variant(d, "alpha = 10.0 ", "alpha = -10.0 "))],
                           "alpha must be positive"),
     # options
     "serve and spawn": (lambda d: ["--serve", "--spawn"], "choose one"),
@@ -240,7 +232,7 @@ def test_divergence_finishes_the_recordings_with_a_failure_status(tmp_path):
     recordings, readable, with the failure recorded."""
     import rerun as rr
     from mcap.reader import make_reader
-    params = _params(tmp_path, "velocity_bandwidth_hz = 150.0", "velocity_bandwidth_hz = 1e6")
+    params = params_variant(tmp_path, "velocity_bandwidth_hz = 150.0", "velocity_bandwidth_hz = 1e6")
     out, rrd, mcap = tmp_path / "m.json", tmp_path / "d.rrd", tmp_path / "d.mcap"
     proc = run_cli("--controller", "cascade", "--params", str(params), "--metrics-json", str(out),
                    "--rrd", str(rrd), "--mcap", str(mcap), "--no-render")
@@ -257,7 +249,7 @@ def test_divergence_finishes_the_recordings_with_a_failure_status(tmp_path):
 def test_saturated_current_for_long_stops_the_run(tmp_path):
     """A gain so high that the command chatters between the current limits is stopped after
     0.5 s at the limit, instead of being reported ok."""
-    params = _params(tmp_path, "k = 1000.0          #", "k = 1e8          #")
+    params = params_variant(tmp_path, "k = 1000.0          #", "k = 1e8          #")
     out = tmp_path / "m.json"
     proc = run_cli("--controller", "smcu", "--params", str(params), "--metrics-json", str(out))
     assert proc.returncode == 1 and "at the drive's limit (10 A) for 0.5 s" in proc.stderr
@@ -267,7 +259,7 @@ def test_saturated_current_for_long_stops_the_run(tmp_path):
 def test_a_lost_loop_through_the_cli(tmp_path):
     """A cascade that believes the axis weighs 1 g is far too weak: the error passes 10 mm, the
     run stops there, exit 1, metrics marked diverged."""
-    params = _params(tmp_path, "Je = 88.08", "Je = 0.001")
+    params = params_variant(tmp_path, "Je = 88.08", "Je = 0.001")
     out = tmp_path / "m.json"
     proc = run_cli("--controller", "cascade", "--params", str(params), "--metrics-json", str(out))
     assert proc.returncode == 1 and "the loop is lost" in proc.stderr

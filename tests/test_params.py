@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from control import DEFAULT_PARAMS_FILE
+from conftest import params_variant
 from twin.errors import ParameterError
 from twin.params import load_params
 
@@ -24,14 +24,6 @@ def test_shipped_file_is_table_1():
     p = load_params()
     assert (p.plant["x1"].Je, p.plant["x1"].Be, p.plant["x1"].L, p.plant["x1"].Kmu) == (88.08, 467.2, 45.5, 124.76)
     assert (p.plant["x2"].Je, p.plant["x2"].Be, p.plant["x2"].L, p.plant["x2"].Kmu) == (97.9, 631.0, 54.8, 200.22)
-
-
-def _edited(tmp_path, old, new):
-    text = DEFAULT_PARAMS_FILE.read_text()
-    assert old in text
-    path = tmp_path / "params.toml"
-    path.write_text(text.replace(old, new, 1))
-    return path
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
@@ -60,14 +52,14 @@ def _edited(tmp_path, old, new):
     ("[smc]", "[sliding]", r"unknown section \[sliding\]"),
 ])
 def test_bad_files_name_the_key(tmp_path, old, new, message):
-    path = _edited(tmp_path, old, new)
+    path = params_variant(tmp_path, old, new)
     with pytest.raises(ParameterError, match=message) as info:
         load_params(path)
     assert str(path) in str(info.value) and "\n" not in str(info.value)
 
 
 def test_missing_key_and_file(tmp_path):
-    path = _edited(tmp_path, "Kmu = 124.76", "")
+    path = params_variant(tmp_path, "Kmu = 124.76", "")
     with pytest.raises(ParameterError, match=r"\[plant.x1\] missing key 'Kmu'"):
         load_params(path)
     with pytest.raises(ParameterError, match="cannot read parameter file"):
@@ -75,5 +67,5 @@ def test_missing_key_and_file(tmp_path):
 
 
 def test_a_copy_with_an_edit_takes_effect(tmp_path):
-    path = _edited(tmp_path, "velocity_bandwidth_hz = 150.0", "velocity_bandwidth_hz = 80")
+    path = params_variant(tmp_path, "velocity_bandwidth_hz = 150.0", "velocity_bandwidth_hz = 80")
     assert load_params(path).cascade.velocity_bandwidth_hz == 80.0

@@ -26,12 +26,13 @@ def test_energy_metrics_equal_the_integrals_of_the_recorded_signals(ideal_run):
     total = 0.0
     for axis in ("x1", "x2"):
         p = nominal[axis]
-        i, v, a = mem[f"{axis}/current_A"], mem[f"{axis}/table/vel_m_s"], mem[f"{axis}/table/acc_m_s2"]
+        i, v = mem[f"{axis}/current_A"], mem[f"{axis}/table/vel_m_s"]
+        vr, ar = mem[f"{axis}/ref/vel_m_s"], mem[f"{axis}/ref/acc_m_s2"]
         power = math.sqrt(3) * p.Pf * (i * p.Z + p.KE * v) * i
         m = report["axes"][axis]
         assert m["energy_electrical_J"] == pytest.approx(power.sum() * 2e-4, rel=1e-9)
         assert m["energy_no_regen_J"] == pytest.approx(np.maximum(power, 0).sum() * 2e-4, rel=1e-9)
-        assert m["energy_motion_J"] == pytest.approx(motion_power_W(p, v, a).sum() * 2e-4, rel=1e-9)
+        assert m["energy_motion_J"] == pytest.approx(motion_power_W(p, vr, ar).sum() * 2e-4, rel=1e-9)
         assert m["energy_no_regen_J"] >= m["energy_electrical_J"]
         total += m["energy_electrical_J"]
     assert report["energy_electrical_J"] == pytest.approx(total, rel=1e-12)

@@ -75,7 +75,7 @@ def test_signals_end_the_run_cleanly(tmp_path, sig, status):
 
 def test_too_short_a_duration_is_refused():
     proc = run_cli("--duration", "0.0001")
-    assert proc.returncode == 2 and "at least one control period" in proc.stderr
+    assert proc.returncode == 2 and "must be between one control period" in proc.stderr
 
 
 def test_metrics_json_is_strict_json(tmp_path):

@@ -65,9 +65,9 @@ class MetricsSink(Sink):
     - ``energy_electrical_J``: eqs. (27)-(28), (30) with the current the drive applied and the
       table's velocity: ``sqrt(3)*Pf*(I*Z + KE*xd)*I``;
     - ``energy_no_regen_J``: the same with the power clipped at 0 (a drive with a braking resistor);
-    - ``energy_motion_J``: eq. (31) (corrected C6 term) from the table's velocity and mean
-      acceleration over each period: the energy the motion itself needs (no disturbance, no
-      control effort beyond it).
+    - ``energy_motion_J``: eq. (31) (corrected C6 term) of the reference motion, "from the motion
+      trajectory": the energy the motion itself needs (no disturbance, no control effort; the
+      true table never rests exactly, and its nm/s creep would keep eq. 31's Coulomb term on).
 
     Args:
         axes: axis names.
@@ -97,11 +97,12 @@ class MetricsSink(Sink):
             return
         for axis in self.axes:
             p = self.electrical[axis]
-            vel, acc = block[:, self.index[f"{axis}/table/vel_m_s"]], block[:, self.index[f"{axis}/table/acc_m_s2"]]
+            vel = block[:, self.index[f"{axis}/table/vel_m_s"]]
             power = electrical_power_W(p, block[:, self.index[f"{axis}/current_A"]], vel)
             self._energy[axis, "electrical"] += float(power.sum()) * self.period_s
             self._energy[axis, "no_regen"] += float(np.maximum(power, 0.0).sum()) * self.period_s
-            self._energy[axis, "motion"] += float(motion_power_W(p, vel, acc).sum()) * self.period_s
+            ref_vel, ref_acc = (block[:, self.index[f"{axis}/ref/{c}"]] for c in ("vel_m_s", "acc_m_s2"))
+            self._energy[axis, "motion"] += float(motion_power_W(p, ref_vel, ref_acc).sum()) * self.period_s
 
     @property
     def samples(self) -> int:

@@ -104,4 +104,4 @@ class Recorders:
     def close(self) -> None:
         """Flush and let go of the Rerun stream (the files are finished by the sinks)."""
         if self.rec is not None:
-            self.rec.flush()
+            self.rec.flush(timeout_sec=10.0)

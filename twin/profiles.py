@@ -4,9 +4,10 @@
 at once, the exact current). ``realistic`` is its experiment as the twin models it: the
 17-bit rotary encoder (76.29 nm at the table with the 10 mm lead), velocity by backward
 difference of the quantized position at the control period (the paper: "calculated by means of
-numerical differentiation of the measured position"), one sample of computation delay, and a
-servo amplifier whose current follows the command through a current loop, with sensor noise and
-torque ripple. Every random source is drawn from the run's seed.
+numerical differentiation of the measured position"), and a servo amplifier whose current
+follows the command through a current loop, with sensor noise and torque ripple; a computation
+delay of one period is available (``--delay-steps 1``) but not the default. Every random source
+is drawn from the run's seed.
 """
 
 from __future__ import annotations

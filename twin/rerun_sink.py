@@ -193,7 +193,7 @@ class RerunSink(Sink):
 
     def close(self, status: str) -> None:
         self.rec.log("run/status", rr.TextDocument(status), static=True)
-        self.rec.flush()
+        self.rec.flush(timeout_sec=10.0)     # a viewer that went away must not hang the run
 
 
 def contour_error_m(block: np.ndarray, index: dict[str, int], axes: Sequence[str]) -> np.ndarray:

@@ -75,6 +75,16 @@ def _forces(text: str) -> tuple[float, ...]:
     return values
 
 
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a port number") from None
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is 1 to 65535, got {value}")
+    return value
+
+
 def _seed(text: str) -> int:
     try:
         value = int(text)
@@ -110,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reading of eq. (20): 3 as printed, 1 as in the proof (default: the parameter file's, 3)")
     p.add_argument("--profile", choices=list(PROFILES), default=None,
                    help="measurement and drive: ideal (exact encoder, instant current) or realistic "
-                        "(17-bit encoder, differentiated velocity, delay, current loop, noise) "
+                        "(17-bit encoder, differentiated velocity, current loop, noise) "
                         "(default: the scenario's)")
     p.add_argument("--delay-steps", type=int, choices=(0, 1), default=None,
                    help="computation delay: 1 applies the command computed from sample k at k+1 "
@@ -134,9 +144,9 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--no-render", action="store_true", help="no camera frames in the recordings")
     rec.add_argument("--render-rate", type=_positive("Hz"), default=DEFAULT_FRAME_HZ, metavar="HZ",
                      help="camera frames per simulated second (default: about %(default)g)")
-    rec.add_argument("--grpc-port", type=int, default=DEFAULT_GRPC_PORT, metavar="PORT",
+    rec.add_argument("--grpc-port", type=_port, default=DEFAULT_GRPC_PORT, metavar="PORT",
                      help="gRPC port of --serve and --spawn (default: %(default)s)")
-    rec.add_argument("--web-port", type=int, default=DEFAULT_WEB_PORT, metavar="PORT",
+    rec.add_argument("--web-port", type=_port, default=DEFAULT_WEB_PORT, metavar="PORT",
                      help="HTTP port of the web viewer of --serve (default: %(default)s)")
     return p
 

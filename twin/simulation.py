@@ -25,6 +25,9 @@ from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.sensors import Encoder, Sensor
 from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory
 
+MAX_DURATION_S = 1e6
+"""Longest simulated run [s] (11.6 days at 5 kHz: beyond it a run is a typo, not a soak)."""
+
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -99,9 +102,9 @@ def prepare(config: RunConfig) -> Setup:
     trajectory = get_trajectory(config.trajectory or scenario.trajectory)
     check_within_travel(trajectory, [p.travel_m for p in plant.params])
     duration = trajectory.duration_s if config.duration_s is None else config.duration_s
-    if not (math.isfinite(duration) and duration >= CONTROL_PERIOD_S):
-        raise ParameterError(f"duration must be at least one control period ({CONTROL_PERIOD_S * 1e3:g} ms), "
-                             f"got {duration!r} s")
+    if not (math.isfinite(duration) and CONTROL_PERIOD_S <= duration <= MAX_DURATION_S):
+        raise ParameterError(f"duration must be between one control period ({CONTROL_PERIOD_S * 1e3:g} ms) and "
+                             f"{MAX_DURATION_S:g} s, got {duration!r} s")
     disturbance = scenario.disturbance_N if config.disturbance_N is None else tuple(config.disturbance_N)
     if len(disturbance) != len(AXES) or not all(math.isfinite(d) for d in disturbance):
         raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {disturbance!r}")

@@ -62,7 +62,7 @@ class RunResult:
     signal: str | None = None
 
 
-def _diverged(t: float, pos, x_r, u) -> str | None:
+def _diverged(pos, x_r, u) -> str | None:
     """Why this period shows a lost simulation, or None."""
     for k, (p, r, f) in enumerate(zip(pos, x_r, u)):
         if not -DIVERGENCE_BOUND_M < p < DIVERGENCE_BOUND_M:
@@ -145,7 +145,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                         snap_qpos.append(plant.data.qpos.copy())
                     pos, vel = sensor.measure(plant)
                     u = controller.update(x_r, v_r, a_r, pos, vel)
-                    why = _diverged(t[j], pos, x_r, u)
+                    why = _diverged(pos, x_r, u)
                     if why is not None:
                         status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
                         break

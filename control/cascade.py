@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 
 from control.base import AxisController, NominalAxis
+from control.ops import SCALAR, ScalarOps
 
 
 @dataclass(frozen=True)
@@ -86,15 +87,18 @@ class CascadeAxis(AxisController):
         gains: loop gains (see :meth:`CascadeGains.tuned`).
         period_s: control period T [s].
         force_limit_N: |u| the drive can deliver [N]; the integral stops winding beyond it.
+        ops: ``SCALAR`` for one simulation, ``ARRAY`` for a batch (see control.ops).
     """
 
     signal_names = ("vel_cmd_m_s", "feedforward_N", "integral_N")
 
-    def __init__(self, nominal: NominalAxis, gains: CascadeGains, period_s: float, force_limit_N: float):
+    def __init__(self, nominal: NominalAxis, gains: CascadeGains, period_s: float, force_limit_N: float,
+                 ops: ScalarOps = SCALAR):
         self.nominal = nominal
         self.gains = gains
         self.period_s = period_s
         self.force_limit_N = force_limit_N
+        self.ops = ops
         self.reset()
 
     def reset(self) -> None:
@@ -103,13 +107,13 @@ class CascadeAxis(AxisController):
         self._feedforward = 0.0
 
     def update(self, x_r: float, v_r: float, a_r: float, x: float, v: float) -> float:
-        g, n, u_max = self.gains, self.nominal, self.force_limit_N
+        g, n, u_max, clip = self.gains, self.nominal, self.force_limit_N, self.ops.clip
         vel_cmd = v_r + g.Kv * (x_r - x)
-        friction_dir = max(-1.0, min(1.0, v_r / g.v_eps))
+        friction_dir = clip(v_r / g.v_eps, -1.0, 1.0)
         feedforward = n.Je * a_r + n.Be * v_r + n.L * friction_dir
         vel_error = vel_cmd - v
         u_lin = g.Kp * vel_error + self._integral + feedforward
-        u = max(-u_max, min(u_max, u_lin))
+        u = clip(u_lin, -u_max, u_max)
         self._integral += self.period_s * (g.Ki * vel_error + (u - u_lin) / g.Tt)
         self._vel_cmd, self._feedforward = vel_cmd, feedforward
         return u

@@ -7,30 +7,31 @@ from functools import partial
 
 from control.base import Controller
 from control.cascade import CascadeAxis, CascadeGains
+from control.ops import SCALAR, ScalarOps
 from control.params import ControlParams
 from control.smc import SlidingModeAxis
 
 
 def _cascade(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
-             preset: str) -> Controller:
+             preset: str, ops: ScalarOps = SCALAR) -> Controller:
     return Controller(name, {
-        axis: CascadeAxis(nom, CascadeGains.tuned(nom, params.cascade), period_s, force_limits_N[axis])
+        axis: CascadeAxis(nom, CascadeGains.tuned(nom, params.cascade), period_s, force_limits_N[axis], ops)
         for axis, nom in params.plant.items()})
 
 
 def sliding_mode(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
-                 preset: str, *, adaptive: bool, compensated: bool, raised_lambda: bool = False,
-                 adapt_mu: bool = True) -> Controller:
+                 preset: str, ops: ScalarOps = SCALAR, *, adaptive: bool, compensated: bool,
+                 raised_lambda: bool = False, adapt_mu: bool = True) -> Controller:
     """One of the paper's sliding-mode controllers (see control.smc); the drive limits are not
     used: the paper's laws have no anti-windup (the drive saturates)."""
     gains = params.presets[preset]
     return Controller(name, {
         axis: SlidingModeAxis(nom, gains[axis], params.smc, period_s, adaptive=adaptive, compensated=compensated,
-                              raised_lambda=raised_lambda, readings=params.readings, adapt_mu=adapt_mu)
+                              raised_lambda=raised_lambda, readings=params.readings, adapt_mu=adapt_mu, ops=ops)
         for axis, nom in params.plant.items()})
 
 
-Builder = Callable[[str, ControlParams, float, Mapping[str, float], str], Controller]
+Builder = Callable[[str, ControlParams, float, Mapping[str, float], str, ScalarOps], Controller]
 
 CONTROLLERS: dict[str, Builder] = {
     "asmc": partial(sliding_mode, adaptive=True, compensated=False),
@@ -39,14 +40,14 @@ CONTROLLERS: dict[str, Builder] = {
     "asmcu": partial(sliding_mode, adaptive=True, compensated=True),
     "cascade": _cascade,
 }
-"""Controller name -> builder(name, params, period_s, force_limits_N, preset)."""
+"""Controller name -> builder(name, params, period_s, force_limits_N, preset, ops)."""
 
 PAPER_CONTROLLERS = ("asmc", "asmcig", "smcu", "asmcu")
 """The controllers the paper compares (section V)."""
 
 
 def make_controller(name: str, params: ControlParams, period_s: float,
-                    force_limits_N: Mapping[str, float], preset: str = "sim") -> Controller:
+                    force_limits_N: Mapping[str, float], preset: str = "sim", ops: ScalarOps = SCALAR) -> Controller:
     """Build controller ``name`` for the axes of ``params.plant``.
 
     Args:
@@ -56,8 +57,9 @@ def make_controller(name: str, params: ControlParams, period_s: float,
         force_limits_N: axis name -> largest force the drive delivers [N].
         preset: which gain table the sliding-mode controllers use (``sim``: Table 2,
             ``experiment``: Table 3).
+        ops: ``SCALAR`` for one simulation, ``ARRAY`` for a batch of them (see control.ops).
 
     Raises:
         KeyError: for an unknown controller or preset (the CLI only offers known ones).
     """
-    return CONTROLLERS[name](name, params, period_s, force_limits_N, preset)
+    return CONTROLLERS[name](name, params, period_s, force_limits_N, preset, ops)

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from control.adaptive_gain import adaptive_gain_step
 from control.base import AxisController, NominalAxis
 from control.compensator import adaptive_mu_step, compensator_input, uncertainty_states, uncertainty_surface
-from control.ops import SCALAR
+from control.ops import SCALAR, ScalarOps
 from control.reference_model import ReferenceModel
 from control.sliding_surface import psi, sliding_surface
 
@@ -134,11 +134,13 @@ class SlidingModeAxis(AxisController):
         raised_lambda: use gains.lam_ig instead of gains.lam (ASMCIG).
         readings: the selectable readings.
         adapt_mu: integrate eq. (21) (False freezes mu at 0: an ablation of the switching term).
+        ops: the maths of the signals: ``SCALAR`` for one simulation (floats), ``ARRAY`` for a
+            batch (each signal, and any gain, an array with one element per variant).
     """
 
     def __init__(self, nominal: NominalAxis, gains: SMCGains, constants: SMCConstants, period_s: float,
                  adaptive: bool, compensated: bool, raised_lambda: bool = False, readings: Readings = Readings(),
-                 adapt_mu: bool = True):
+                 adapt_mu: bool = True, ops: ScalarOps = SCALAR):
         if readings.reference_input not in REFERENCE_INPUTS:
             raise ValueError(f"reference_input must be one of {REFERENCE_INPUTS}, got {readings.reference_input!r}")
         if readings.switching_factor not in SWITCHING_FACTORS:
@@ -150,6 +152,7 @@ class SlidingModeAxis(AxisController):
         self.readings = readings
         self._reading = readings.reference_input
         self.adapt_mu = adapt_mu
+        self.ops = ops
         self.model = ReferenceModel(nominal.Je, nominal.Be, period_s)
         names = ["s_bar_m_s", "psi", "k_hat_1_s", "u_bar_N"]
         if compensated:
@@ -164,14 +167,14 @@ class SlidingModeAxis(AxisController):
         self._signals: tuple[float, ...] = (0.0,) * len(self.signal_names)
 
     def update(self, x_r: float, v_r: float, a_r: float, x: float, v: float) -> float:
-        g, c, n, T = self.gains, self.constants, self.nominal, self.period_s
+        g, c, n, T, ops = self.gains, self.constants, self.nominal, self.period_s, self.ops
         e, e_dot = x_r - x, v_r - v                                            # eq. (4)
-        psi_value = psi(e, g.beta, c.kbar, c.e_max)                            # eq. (8)
+        psi_value = psi(e, g.beta, c.kbar, c.e_max, ops)                       # eq. (8)
         s_bar, slope = sliding_surface(e, e_dot, self.lam, g.gamma, psi_value)  # eq. (7)
-        u_bar, a_c = control_law(n, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, self.k_hat, v)  # eq. (12)
+        u_bar, a_c = control_law(n, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, self.k_hat, v, ops)  # eq. (12)
         k_hat = self.k_hat
         if self.adaptive:
-            self.k_hat = adaptive_gain_step(k_hat, s_bar, T, c.xi, c.eps, c.varpi, c.zeta)  # eq. (13)
+            self.k_hat = adaptive_gain_step(k_hat, s_bar, T, c.xi, c.eps, c.varpi, c.zeta, ops)  # eq. (13)
         if not self.compensated:
             self._signals = (s_bar, psi_value, k_hat, u_bar)
             return u_bar
@@ -181,9 +184,9 @@ class SlidingModeAxis(AxisController):
         xbar, xbar_dot, mu = self.xbar, self.xbar_dot, self.mu
         z, z_dot = uncertainty_states(x, v, xbar, xbar_dot)                    # eq. (14)
         s = uncertainty_surface(z, z_dot, g.alpha)                             # eqs. (17)-(18)
-        v_comp = compensator_input(z_dot, s, mu, g.alpha, g.delta, self.readings.switching_factor)  # eqs. (20), (22)
+        v_comp = compensator_input(z_dot, s, mu, g.alpha, g.delta, self.readings.switching_factor, ops)  # (20), (22)
         if self.adapt_mu:
-            self.mu = adaptive_mu_step(mu, s, g.rho, T)                        # eq. (21)
+            self.mu = adaptive_mu_step(mu, s, g.rho, T, ops)                   # eq. (21)
         if self._reading == "literal":
             self.xbar, self.xbar_dot = self.model.step(xbar, xbar_dot, u_bar)                   # eq. (6)
         elif self._reading == "nominal":
@@ -196,11 +199,12 @@ class SlidingModeAxis(AxisController):
 
     def _own_error_acceleration(self, x_r, v_r, a_r, xbar, xbar_dot):
         """a_c of eq. (12) with the reference model's own error (the ``own-error`` reading)."""
-        g, c = self.gains, self.constants
+        g, c, ops = self.gains, self.constants, self.ops
         e, e_dot = x_r - xbar, v_r - xbar_dot                                  # eq. (4) on the model
-        psi_value = psi(e, g.beta, c.kbar, c.e_max)                            # eq. (8)
+        psi_value = psi(e, g.beta, c.kbar, c.e_max, ops)                       # eq. (8)
         s_bar, slope = sliding_surface(e, e_dot, self.lam, g.gamma, psi_value)  # eq. (7)
-        return control_law(self.nominal, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, self.k_hat, xbar_dot)[1]
+        return control_law(self.nominal, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, self.k_hat, xbar_dot,
+                           ops)[1]
 
     def signals(self) -> tuple[float, ...]:
         return self._signals

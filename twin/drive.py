@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from control.ops import SCALAR, ScalarOps
 from twin.noise import GaussianStream
 from twin.plant import FeedDrive
 from twin.profiles import DriveProfile
@@ -32,11 +33,13 @@ class Drive:
         profile: delay, current loop, noise, ripple (default: ideal).
         period_s: control period T [s].
         rng: seeded generator of the current noise (needed if the profile has noise).
+        ops: ``SCALAR`` for one simulation, ``ARRAY`` for a batch (control.ops); the noise is
+            the same for every variant of a batch, as in a single run with the same seed.
     """
 
     def __init__(self, force_constants_N_per_A: Sequence[float], current_limits_A: Sequence[float],
                  profile: DriveProfile | None = None, period_s: float = 2e-4,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None, ops: ScalarOps = SCALAR):
         self.force_constants_N_per_A = tuple(force_constants_N_per_A)
         self.current_limits_A = tuple(current_limits_A)
         profile = profile or DriveProfile()
@@ -46,6 +49,7 @@ class Drive:
         self._lag = (1.0 - math.exp(-2.0 * math.pi * profile.current_loop_hz * period_s)
                      if profile.current_loop_hz > 0.0 else None)
         self._electrical = 6.0 * profile.pole_pairs
+        self.ops = ops
         self.reset()
 
     def reset(self) -> None:
@@ -64,8 +68,8 @@ class Drive:
         if self._pending:
             self._pending.append(force_N)
             force_N = self._pending.popleft()
-        limits = self.current_limits_A
-        command = [max(-lim, min(lim, u / k)) for u, k, lim in zip(force_N, self.force_constants_N_per_A, limits)]
+        limits, clip = self.current_limits_A, self.ops.clip
+        command = [clip(u / k, -lim, lim) for u, k, lim in zip(force_N, self.force_constants_N_per_A, limits)]
         if self._lag is not None:
             command = [i + self._lag * (c - i) for i, c in zip(self._current, command)]
         self._current = command
@@ -73,7 +77,8 @@ class Drive:
         if p.torque_ripple or p.current_noise_A:
             noise = self._noise.row() if p.current_noise_A else (0.0,) * len(command)
             angles = plant.rotor_angles()
-            applied = [max(-lim, min(lim, i * (1.0 + p.torque_ripple * math.sin(self._electrical * a)) + n))
+            sin = self.ops.sin
+            applied = [clip(i * (1.0 + p.torque_ripple * sin(self._electrical * a)) + n, -lim, lim)
                        for i, a, n, lim in zip(command, angles, noise, limits)]
         else:
             applied = command

@@ -62,8 +62,8 @@ class RunResult:
     signal: str | None = None
 
 
-def _diverged(pos, x_r, u) -> str | None:
-    """Why this period shows a lost simulation, or None."""
+def divergence_reason(pos, x_r, u) -> str | None:
+    """Why this period shows a lost simulation, or None (per-axis floats)."""
     for k, (p, r, f) in enumerate(zip(pos, x_r, u)):
         if not -DIVERGENCE_BOUND_M < p < DIVERGENCE_BOUND_M:
             return f"measured position of axis {k + 1} is {p:.6g} m (beyond +-{DIVERGENCE_BOUND_M:g} m or not a number)"
@@ -73,6 +73,35 @@ def _diverged(pos, x_r, u) -> str | None:
         if not -FORCE_BOUND_N < f < FORCE_BOUND_N:
             return f"force command of axis {k + 1} is {f:.6g} N (not a number or beyond {FORCE_BOUND_N:g} N)"
     return None
+
+
+def bound_violations(pos, x_r, u) -> np.ndarray:
+    """Per variant of a batch (per-axis arrays), whether :func:`divergence_reason` stops it."""
+    bad = np.zeros(np.shape(pos[0]), dtype=bool)
+    for p, r, f in zip(pos, x_r, u):
+        bad |= ~(np.abs(p) < DIVERGENCE_BOUND_M) | ~(np.abs(r - p) < TRACKING_ERROR_BOUND_M)
+        bad |= ~(np.abs(f) < FORCE_BOUND_N)
+    return bad
+
+
+def saturation_message(t_s: float, axis: int, current_limits_A: Sequence[float]) -> str:
+    """Why a run stops whose current of ``axis`` (0-based) has stayed at the limit."""
+    return (f"simulation diverged at t = {t_s:.4f} s: the current of axis {axis + 1} has been at the "
+            f"drive's limit ({current_limits_A[axis]:g} A) for {SATURATION_LIMIT_S:g} s")
+
+
+def step_and_record(plant: FeedDrive, nsub: int, period_s: float, t_s: float, x_r, v_r, a_r, pos, vel, u, current,
+                    controller: Controller) -> list:
+    """Advance the physics over one period (inputs held) and return the period's row (run_columns order)."""
+    table_pos, table_vel = plant.table_positions(), plant.table_velocities()
+    plant.step(nsub)
+    table_acc = [(v1 - v0) / period_s for v1, v0 in zip(plant.table_velocities(), table_vel)]
+    row = [t_s]
+    for k in range(len(pos)):
+        row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k], table_acc[k],
+                x_r[k] - pos[k], x_r[k] - table_pos[k], u[k], current[k])
+    row += controller.signals()
+    return row
 
 
 def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sensor: Sensor,
@@ -130,7 +159,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
     saturated = [0] * len(limits)
     saturation_steps = round(SATURATION_LIMIT_S / period_s)
     stop: list[str] = []
-    with _signals_stop_the_loop(stop):
+    with signals_stop_the_loop(stop):
         try:
             for start in range(0, n_steps, block_steps):
                 nb = min(block_steps, n_steps - start)
@@ -145,7 +174,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                         snap_qpos.append(plant.data.qpos.copy())
                     pos, vel = sensor.measure(plant)
                     u = controller.update(x_r, v_r, a_r, pos, vel)
-                    why = _diverged(pos, x_r, u)
+                    why = divergence_reason(pos, x_r, u)
                     if why is not None:
                         status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
                         break
@@ -153,20 +182,11 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                     for k, (c, lim) in enumerate(zip(current, limits)):
                         saturated[k] = saturated[k] + 1 if not -lim < c < lim else 0
                     if max(saturated) >= saturation_steps:
-                        k = saturated.index(max(saturated))
-                        status, message = "diverged", (
-                            f"simulation diverged at t = {t[j]:.4f} s: the current of axis {k + 1} has been at the "
-                            f"drive's limit ({drive.current_limits_A[k]:g} A) for {SATURATION_LIMIT_S:g} s")
+                        status = "diverged"
+                        message = saturation_message(t[j], saturated.index(max(saturated)), drive.current_limits_A)
                         break
-                    table_pos, table_vel = plant.table_positions(), plant.table_velocities()
-                    plant.step(nsub)
-                    table_acc = [(v1 - v0) / period_s for v1, v0 in zip(plant.table_velocities(), table_vel)]
-                    row = [t[j]]
-                    for k in range(len(pos)):
-                        row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k], table_acc[k],
-                                x_r[k] - pos[k], x_r[k] - table_pos[k], u[k], current[k])
-                    row += controller.signals()
-                    block[j] = row
+                    block[j] = step_and_record(plant, nsub, period_s, t[j], x_r, v_r, a_r, pos, vel, u, current,
+                                               controller)
                     rows += 1
                 flush()
                 warnings = plant.warnings()
@@ -194,7 +214,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
 
 
 @contextlib.contextmanager
-def _signals_stop_the_loop(stop: list[str]):
+def signals_stop_the_loop(stop: list[str]):
     """While the loop runs, SIGINT and SIGTERM only ask it to stop at the next period, so that
     no block is cut in half and every sink is closed with what was simulated."""
     if threading.current_thread() is not threading.main_thread():

@@ -12,6 +12,7 @@ everywhere without touching code.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import math
 from dataclasses import dataclass
@@ -218,6 +219,21 @@ class FeedDrive:
         self._slide_dof = [ix.slide_dof for ix in self._index]
         self._actuator = [ix.actuator for ix in self._index]
         self._meters_per_rad = [ix.lead_m / (2.0 * math.pi) for ix in self._index]
+        self.reset()
+
+    def copy(self) -> FeedDrive:
+        """An independent plant with a copy of this one's compiled model and a fresh state (no file
+        is read); after editing its model, call :meth:`model_changed`."""
+        other = copy.copy(self)
+        other.model = copy.copy(self.model)
+        other.data = mujoco.MjData(other.model)
+        other.reset()
+        return other
+
+    def model_changed(self) -> None:
+        """Re-derive the lumped parameters and the state after ``model``'s fields were edited in place."""
+        self.data = mujoco.MjData(self.model)
+        self.params = self._derive_params()
         self.reset()
 
     @property

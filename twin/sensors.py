@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from control.ops import SCALAR, ScalarOps
 from twin.noise import GaussianStream
 from twin.plant import FeedDrive
 from twin.profiles import SensingProfile
@@ -42,9 +43,12 @@ class Encoder(Sensor):
         leads_m: screw lead of each axis [m].
         period_s: control period T [s].
         rng: seeded generator of the jitter.
+        ops: ``SCALAR`` for one simulation, ``ARRAY`` for a batch (control.ops); the jitter is
+            the same for every variant of a batch, as in a single run with the same seed.
     """
 
-    def __init__(self, profile: SensingProfile, leads_m: Sequence[float], period_s: float, rng: np.random.Generator):
+    def __init__(self, profile: SensingProfile, leads_m: Sequence[float], period_s: float, rng: np.random.Generator,
+                 ops: ScalarOps = SCALAR):
         if profile.velocity not in ("shaft", "difference"):
             raise ValueError(f"velocity must be 'shaft' or 'difference', got {profile.velocity!r}")
         self.profile = profile
@@ -54,6 +58,7 @@ class Encoder(Sensor):
         self._alpha = (1.0 - math.exp(-2.0 * math.pi * profile.velocity_filter_hz * period_s)
                        if profile.velocity_filter_hz > 0.0 else None)
         self._axes = len(leads_m)
+        self.ops = ops
         self.reset()
 
     def reset(self) -> None:
@@ -65,7 +70,8 @@ class Encoder(Sensor):
         pos = plant.encoder_positions()
         if self.resolution_m is not None:
             jitter = self._jitter.row() if self.profile.noise_counts > 0.0 else (0.0,) * self._axes
-            pos = [math.floor(x / q + n) * q for x, q, n in zip(pos, self.resolution_m, jitter)]
+            floor = self.ops.floor
+            pos = [floor(x / q + n) * q for x, q, n in zip(pos, self.resolution_m, jitter)]
         if self.profile.velocity == "shaft":
             raw = plant.encoder_velocities()
         elif self._previous is None:

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from control import DEFAULT_PARAMS_FILE, Controller, ControlParams, make_controller
+from control.ops import SCALAR, ScalarOps
+from control.smc import SMCGains
 from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
 from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
@@ -24,6 +26,15 @@ from twin.recorder import Sink
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.sensors import Encoder, Sensor
 from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory
+from twin.variants import (
+    DISTURBANCE,
+    GAIN_PREFIX,
+    PLANT_FACTORS,
+    apply_plant_factors,
+    check_values,
+    gain_names,
+    scale_gains,
+)
 
 MAX_DURATION_S = 1e6
 """Longest simulated run [s] (11.6 days at 5 kHz: beyond it a run is a typo, not a soak)."""
@@ -50,6 +61,8 @@ class RunConfig:
         delay_steps: computation delay in control periods, overriding the profile's (0 or 1).
         seed: seed of every random source of the run.
         params: controller parameter file; None uses the shipped control/params.toml.
+        variation: (name, value) pairs of twin.variants: plant factors on the MJCF's values,
+            ``gain.<name>`` factors on the preset's gains, ``disturbance_N`` (what a sweep varies).
     """
 
     controller: str = "asmcu"
@@ -65,6 +78,7 @@ class RunConfig:
     delay_steps: int | None = None
     seed: int = 0
     params: Path | None = None
+    variation: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass
@@ -85,8 +99,11 @@ class Setup:
     duration_s: float
 
 
-def prepare(config: RunConfig) -> Setup:
-    """Load and check the model, parameters and trajectory of ``config`` (raises TwinError)."""
+def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
+    """Load and check the model, parameters and trajectory of ``config`` (raises TwinError).
+
+    ``ops`` is the maths of the sensor and drive: ``SCALAR`` for a run, ``ARRAY`` for a batch.
+    """
     if config.scenario not in SCENARIOS:
         raise ParameterError(f"unknown scenario '{config.scenario}' (choose from {', '.join(SCENARIOS)})")
     scenario = SCENARIOS[config.scenario]
@@ -108,7 +125,6 @@ def prepare(config: RunConfig) -> Setup:
     disturbance = scenario.disturbance_N if config.disturbance_N is None else tuple(config.disturbance_N)
     if len(disturbance) != len(AXES) or not all(math.isfinite(d) for d in disturbance):
         raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {disturbance!r}")
-    check_feasible(trajectory, plant.params, disturbance)
     profile_name = config.profile or scenario.profile
     if profile_name not in PROFILES:
         raise ParameterError(f"unknown profile '{profile_name}' (choose from {', '.join(PROFILES)})")
@@ -119,10 +135,36 @@ def prepare(config: RunConfig) -> Setup:
         profile = dataclasses.replace(profile, drive=dataclasses.replace(profile.drive, delay_steps=config.delay_steps))
     sensor_rng, drive_rng = child_generators(config.seed, 2)
     drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params],
-                  profile.drive, CONTROL_PERIOD_S, drive_rng)
-    sensor = Encoder(profile.sensing, [p.lead_m for p in plant.params], CONTROL_PERIOD_S, sensor_rng)
-    return Setup(config, scenario, plant, params, config.params or DEFAULT_PARAMS_FILE, preset, trajectory,
-                 disturbance, profile, drive, sensor, duration)
+                  profile.drive, CONTROL_PERIOD_S, drive_rng, ops)
+    sensor = Encoder(profile.sensing, [p.lead_m for p in plant.params], CONTROL_PERIOD_S, sensor_rng, ops)
+    base = Setup(dataclasses.replace(config, variation=()), scenario, plant, params,
+                 config.params or DEFAULT_PARAMS_FILE, preset, trajectory, disturbance, profile, drive, sensor,
+                 duration)
+    return vary(base, config.variation)
+
+
+def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
+    """``setup`` (without a variation) with ``variation`` applied: twin.variants' plant factors on a
+    copy of its model, gain factors on its preset, the disturbance; checked (raises TwinError)."""
+    values = dict(variation)
+    check_values(values, gain_names(SMCGains))
+    plant, params, disturbance = setup.plant, setup.params, setup.disturbance_N
+    plant_factors = {k: v for k, v in values.items() if k in PLANT_FACTORS}
+    if plant_factors:
+        plant = plant.copy()
+        apply_plant_factors(plant.model, plant_factors)
+        plant.model_changed()
+    if any(k.startswith(GAIN_PREFIX) for k in values):
+        if setup.config.controller == "cascade":
+            raise ParameterError("gain variations scale the sliding-mode controllers' Table 2/3 gains; "
+                                 "the cascade has none")
+        params = dataclasses.replace(params, presets={**params.presets, setup.preset: {
+            axis: scale_gains(gains, values) for axis, gains in params.presets[setup.preset].items()}})
+    if DISTURBANCE in values:
+        disturbance = (values[DISTURBANCE],) * len(AXES)
+    check_feasible(setup.trajectory, plant.params, disturbance)
+    return dataclasses.replace(setup, config=dataclasses.replace(setup.config, variation=tuple(variation)),
+                               plant=plant, params=params, disturbance_N=disturbance)
 
 
 def describe_run(setup: Setup) -> dict:
@@ -134,6 +176,7 @@ def describe_run(setup: Setup) -> dict:
         "trajectory": setup.trajectory.name,
         "duration_s": setup.duration_s,
         "seed": c.seed,
+        "variation": dict(c.variation),
         "disturbance_N": list(setup.disturbance_N),
         "preset": setup.preset,
         "readings": dataclasses.asdict(setup.params.readings),
@@ -147,10 +190,10 @@ def describe_run(setup: Setup) -> dict:
     }
 
 
-def build_controller(setup: Setup) -> Controller:
+def build_controller(setup: Setup, ops: ScalarOps = SCALAR) -> Controller:
     """The controller ``setup.config`` names, with the run's parameters, preset and drive limits."""
     return make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
-                           dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
+                           dict(zip(AXES, setup.drive.force_limits_N)), setup.preset, ops)
 
 
 def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None = None,
@@ -169,9 +212,13 @@ def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None 
     result = run_closed_loop(setup.plant, controller, setup.drive, setup.sensor, setup.trajectory,
                              setup.duration_s, setup.disturbance_N, [metrics, *sinks], info,
                              block_steps=block_steps)
-    report = {**info, "status": result.status, "message": result.message,
-              "simulated_s": result.steps * CONTROL_PERIOD_S, **metrics.energy_totals(), "axes": metrics.result()}
-    return result, report
+    return result, report_of(info, result, metrics)
+
+
+def report_of(info: dict, result: RunResult, metrics: MetricsSink) -> dict:
+    """The metrics JSON of a run: its description, how it ended and its metrics."""
+    return {**info, "status": result.status, "message": result.message,
+            "simulated_s": result.steps * CONTROL_PERIOD_S, **metrics.energy_totals(), "axes": metrics.result()}
 
 
 def _report(config: RunConfig) -> dict:

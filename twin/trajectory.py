@@ -13,6 +13,7 @@ path in half the time).
 from __future__ import annotations
 
 import csv
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -244,15 +245,23 @@ def get_trajectory(spec: str) -> Trajectory:
     raise TrajectoryError(f"unknown trajectory '{spec}' (named: {', '.join(NAMED)}; or a FILE.csv)")
 
 
+@functools.lru_cache(maxsize=4)
+def _feasibility_grid(trajectory: Trajectory, step_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times, velocities and accelerations every ``step_s`` (cached: a sweep checks many plants
+    against one trajectory)."""
+    n = max(2, math.ceil(trajectory.duration_s / step_s) + 1)
+    t = np.linspace(0.0, trajectory.duration_s, n)
+    _, vel, acc = trajectory.sample(t)
+    return t, vel, acc
+
+
 def check_feasible(trajectory: Trajectory, axes, disturbance_N: Sequence[float], step_s: float = 1e-3) -> None:
     """Raise :class:`TrajectoryError` if an axis would need more force than its drive delivers.
 
     The force eq. (3) asks for, ``Je*a + Be*v + L*sign(v) + d``, with the plant's own lumped
     parameters (``axes``: twin.plant.AxisParams), against the drive's ``Kmu * current limit``.
     """
-    n = max(2, math.ceil(trajectory.duration_s / step_s) + 1)
-    t = np.linspace(0.0, trajectory.duration_s, n)
-    _, vel, acc = trajectory.sample(t)
+    t, vel, acc = _feasibility_grid(trajectory, step_s)
     for i, (p, d) in enumerate(zip(axes, disturbance_N)):
         force = np.abs(p.Je * acc[i] + p.Be * vel[i] + p.L * np.sign(vel[i]) + d)
         k = int(np.argmax(force))

@@ -1,0 +1,75 @@
+"""Batched variants (twin.batch) are the single runs they stand for, bit for bit."""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import model_variant
+from twin.batch import run_batch
+from twin.errors import ParameterError
+from twin.simulation import RunConfig, prepare, run
+
+VARIATIONS = [
+    (),
+    (("mass", 0.9),),
+    (("mass", 1.1), ("friction", 1.3)),
+    (("damping", 0.7), ("disturbance_N", 10.0)),
+    (("gain.k", 2.0), ("gain.lambda", 0.5)),
+]
+
+
+def _alone(config: RunConfig) -> dict:
+    return run(prepare(config))[1]
+
+
+@pytest.mark.parametrize(("controller", "scenario"), [("asmcu", "paper-sim"), ("asmcig", "paper-experiment"),
+                                                      ("cascade", "paper-experiment")])
+def test_a_batched_variant_gives_the_metrics_of_its_single_run_bitwise(controller, scenario):
+    variations = [v for v in VARIATIONS if controller != "cascade" or not any(k.startswith("gain.") for k, _ in v)]
+    configs = [RunConfig(controller=controller, scenario=scenario, duration_s=0.3, variation=v) for v in variations]
+    batched = run_batch(configs, nthread=2)
+    for config, (result, report) in zip(configs, batched):
+        assert result.status == "ok"
+        assert report == _alone(config)     # every metric, exactly
+    # and the variants do differ from each other
+    assert len({r["axes"]["x1"]["mean_abs_error_m"] for _, r in batched}) == len(configs)
+
+
+def test_batches_of_a_few_variants_each_still_match_the_single_runs():
+    """Each batch re-seeds the noise of the realistic profile, as each single run does."""
+    configs = [RunConfig(controller="asmcu", scenario="paper-experiment", duration_s=0.2,
+                         variation=(("mass", m),)) for m in (0.9, 1.0, 1.1)]
+    batched = run_batch(configs, nthread=1, batch_size=2)
+    assert [r for _, r in batched] == [_alone(c) for c in configs]
+
+
+def test_a_diverging_variant_stops_alone_with_the_single_runs_status():
+    configs = [RunConfig(controller="asmcu", duration_s=0.3, variation=v)
+               for v in ((("gain.lambda", 1.0),), (("gain.lambda", 1000.0),), (("gain.lambda", 2.0),))]
+    batched = run_batch(configs)
+    single = [run(prepare(c)) for c in configs]
+    assert [r.status for r, _ in batched] == ["ok", "diverged", "ok"]
+    for (rb, mb), (rs, ms) in zip(batched, single):
+        assert (rb.status, rb.steps, rb.message) == (rs.status, rs.steps, rs.message)
+        assert mb == ms
+
+
+def test_a_mass_factor_is_the_plant_of_the_mjcf_with_that_mass(tmp_path):
+    """Scaling the carriage masses is what a user gets by editing them in the MJCF."""
+    def heavier(root):
+        for body in root.iter("body"):
+            if body.get("name") in ("carriage1", "carriage2"):
+                inertial = body.find("inertial")
+                inertial.set("mass", repr(float(inertial.get("mass")) * 1.25))
+                inertia = (repr(float(v) * 1.25) for v in inertial.get("diaginertia").split())
+                inertial.set("diaginertia", " ".join(inertia))
+    edited = model_variant(tmp_path, heavier)
+    by_factor = _alone(RunConfig(duration_s=0.3, variation=(("mass", 1.25),)))
+    by_file = _alone(RunConfig(duration_s=0.3, model=edited))
+    for axis in ("x1", "x2"):
+        assert by_factor["axes"][axis] == pytest.approx(by_file["axes"][axis], rel=1e-12)
+
+
+def test_a_batch_only_varies_the_variation():
+    with pytest.raises(ParameterError, match="only their variation"):
+        run_batch([RunConfig(duration_s=0.1), RunConfig(duration_s=0.2)])

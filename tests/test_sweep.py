@@ -1,0 +1,70 @@
+"""``python -m twin.sweep``: the CSV and plot of a grid or Monte-Carlo sweep, and its bad-input discipline."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+
+import pytest
+from PIL import Image
+
+from conftest import REPO
+
+
+def _sweep(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "twin.sweep", *args], capture_output=True, text=True, cwd=REPO,
+                          timeout=timeout)
+
+
+def test_a_grid_sweep_writes_one_row_per_controller_and_variant_and_a_heat_map(tmp_path):
+    out = tmp_path / "grid.csv"
+    proc = _sweep("--vary", "mass=0.8:1.2:3", "--vary", "friction=0.5,1.5", "--controller", "asmc", "asmcu",
+                  "--duration", "0.2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 2 * 3 * 2
+    assert {r["controller"] for r in rows} == {"asmc", "asmcu"}
+    assert {(float(r["mass"]), float(r["friction"])) for r in rows} == {
+        (m, f) for m in (0.8, 1.0, 1.2) for f in (0.5, 1.5)}
+    assert all(r["status"] == "ok" and float(r["x1_max_abs_error_m"]) > 0.0 for r in rows)
+    # friction changes the energy; the plot exists and is an image
+    energies = {float(r["energy_electrical_J"]) for r in rows if r["controller"] == "asmcu"}
+    assert len(energies) == 6
+    with Image.open(out.with_suffix(".png")) as image:
+        assert image.size[0] > 400
+    assert "asmcu" in proc.stdout and "wrote" in proc.stdout
+
+
+def test_a_monte_carlo_sweep_is_reproducible_from_its_seed(tmp_path):
+    args = ("--vary", "mass=0.7:1.3", "--vary", "gain.k=0.5:2", "--samples", "4", "--duration", "0.1")
+    first, second = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert _sweep(*args, "--out", str(first)).returncode == 0
+    assert _sweep(*args, "--out", str(second)).returncode == 0
+    assert first.read_text() == second.read_text()
+    masses = [float(r["mass"]) for r in csv.DictReader(first.open())]
+    assert len(set(masses)) == 4 and all(0.7 <= m <= 1.3 for m in masses)
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--vary", "mass"], "NAME=LO:HI:N"),
+    (["--vary", "bogus=1,2"], "unknown variation 'bogus'"),
+    (["--vary", "mass=0:1:3"], "mass must be a positive"),
+    (["--vary", "mass=1:nan:3"], "finite numbers"),
+    (["--vary", "mass=0.5:1.5"], "needs --samples"),
+    (["--vary", "mass=0.5:1.5", "--samples", "0"], "--samples must be"),
+    (["--vary", "mass=1,2", "--vary", "mass=3"], "given twice"),
+    (["--vary", "gain.k=2", "--controller", "cascade"], "the cascade has none"),
+    (["--vary", "gain.nope=2"], "unknown variation 'gain.nope'"),
+    (["--vary", "mass=1", "--threads", "-1"], "--threads"),
+    (["--vary", "mass=1", "--batch-size", "0"], "--batch-size"),
+    (["--vary", "mass=1", "--model", "/nonexistent.xml"], "nonexistent"),
+    (["--vary", "friction=1000"], "needs"),       # beyond the drive's force: refused before running
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, needle):
+    proc = _sweep(*args, "--duration", "0.1", "--out", str(tmp_path / "s.csv"))
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "s.csv").exists()

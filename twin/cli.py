@@ -1,0 +1,193 @@
+"""What the command-line tools share: one-line errors, exit statuses, the run's conditions as
+options, and output files written safely."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
+from twin.errors import Terminated, TwinError
+from twin.plant import AXES, DEFAULT_MODEL
+from twin.profiles import PROFILES
+from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
+from twin.trajectory import NAMED
+
+EXIT_USAGE = 2
+"""Exit status of every user error (bad option, file, model, parameter)."""
+EXIT_RUN_FAILED = 1
+"""Exit status of a run that diverged."""
+EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
+"""Exit status of a run ended by a signal (128 + signal number, as shells report it)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (no usage dump) and options are never abbreviated."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, allow_abbrev=False, **kwargs)
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def positive(unit: str):
+    """argparse type: a positive, finite number in ``unit``."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a number ({unit})") from None
+        if not (math.isfinite(value) and value > 0.0):
+            raise argparse.ArgumentTypeError(f"must be a positive, finite number ({unit}), got '{text}'")
+        return value
+    return parse
+
+
+def forces(text: str) -> tuple[float, ...]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not N or N,N (newtons)") from None
+    if len(values) == 1:
+        values = values * len(AXES)
+    if len(values) != len(AXES) or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"'{text}' must be one force or {len(AXES)} finite forces in N")
+    return values
+
+
+def port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a port number") from None
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is 1 to 65535, got {value}")
+    return value
+
+
+def seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def add_condition_arguments(p: argparse.ArgumentParser) -> None:
+    """The options that set a run's conditions (everything of twin.simulation.RunConfig but the
+    controller): scenario, model, trajectory, duration, disturbance, gains, readings, profile, seed."""
+    p.add_argument("--scenario", choices=list(SCENARIOS), default=DEFAULT_SCENARIO,
+                   help="; ".join(f"{s.name}: {s.description}" for s in SCENARIOS.values())
+                        + " (default: %(default)s)")
+    p.add_argument("--model", type=Path, default=DEFAULT_MODEL, metavar="FILE",
+                   help="MJCF of the plant (default: models/feed_drive_xy.xml)")
+    p.add_argument("--trajectory", default=None, metavar="NAME|FILE.csv",
+                   help=f"reference: {', '.join(NAMED)}, or a CSV with columns t,x1,x2[,v1,v2,a1,a2] "
+                        "(default: the scenario's)")
+    p.add_argument("--duration", type=positive("seconds"), default=None, metavar="S",
+                   help="simulated time in s (default: the trajectory's; past its end the reference holds)")
+    p.add_argument("--disturbance", type=forces, default=None, metavar="N[,N]",
+                   help="external disturbance d per axis in N, eq. (3) sign (default: the scenario's)")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="gain table of the sliding-mode controllers: sim (Table 2), experiment (Table 3) "
+                        "(default: the scenario's)")
+    p.add_argument("--reference-input", choices=REFERENCE_INPUTS, default=None,
+                   help="reading of the reference model's input, eq. (6) (default: the parameter file's, nominal)")
+    p.add_argument("--switching-factor", type=float, choices=SWITCHING_FACTORS, default=None,
+                   help="reading of eq. (20): 3 as printed, 1 as in the proof (default: the parameter file's, 3)")
+    p.add_argument("--profile", choices=list(PROFILES), default=None,
+                   help="measurement and drive: ideal (exact encoder, instant current) or realistic "
+                        "(17-bit encoder, differentiated velocity, current loop, noise) "
+                        "(default: the scenario's)")
+    p.add_argument("--delay-steps", type=int, choices=(0, 1), default=None,
+                   help="computation delay: 1 applies the command computed from sample k at k+1 "
+                        "(default: the profile's, 0)")
+    p.add_argument("--seed", type=seed, default=0, metavar="N", help="seed of every random source (default: 0)")
+    p.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="controller parameter file (default: the shipped control/params.toml)")
+
+
+def condition_fields(args: argparse.Namespace) -> dict:
+    """The RunConfig fields that :func:`add_condition_arguments`' options set."""
+    return {"scenario": args.scenario, "model": args.model, "trajectory": args.trajectory,
+            "duration_s": args.duration, "disturbance_N": args.disturbance, "preset": args.preset,
+            "reference_input": args.reference_input, "switching_factor": args.switching_factor,
+            "profile": args.profile, "delay_steps": args.delay_steps, "seed": args.seed, "params": args.params}
+
+
+def _finite(value):
+    """JSON has no NaN or Inf: they become null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    return value
+
+
+def check_output_path(path: Path) -> None:
+    """Refuse, before anything runs, an output path that cannot be written (raises TwinError).
+
+    Missing parent directories are fine (they are created); the file itself is opened once for
+    writing, without truncating what is there, and removed again if it did not exist.
+    """
+    if path.is_dir():
+        raise TwinError(f"{path}: is a directory, not a file")
+    parent = next((p for p in path.parents if p.exists()), Path("."))
+    if not parent.is_dir():
+        raise TwinError(f"{path}: {parent} is not a directory")
+    if not os.access(parent, os.W_OK):
+        raise TwinError(f"{path}: directory {parent} is not writable")
+    if path.parent.exists():
+        existed = path.exists()
+        try:
+            with path.open("a"):
+                pass
+        except OSError as exc:
+            raise TwinError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        if not existed:
+            path.unlink()
+
+
+def write_json_atomic(path: Path, payload: dict) -> None:
+    """Write JSON (NaN and Inf as null) so that a reader never sees a half-written file."""
+    write_atomic(path, json.dumps(_finite(payload), indent=2, allow_nan=False) + "\n")
+
+
+def write_atomic(path: Path, content: str | bytes) -> None:
+    """Write a file so that a reader never sees it half-written.
+
+    A regular file is replaced atomically (a temporary file renamed over it, with the usual
+    permissions); anything else that already exists there (a device, a FIFO, a symlink's
+    target) is written in place, never replaced.
+    """
+    mode = "wb" if isinstance(content, bytes) else "w"
+    if path.exists() and not (path.is_file() and not path.is_symlink()):
+        with path.open(mode) as fh:
+            fh.write(content)
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, mode) as fh:
+            fh.write(content)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def raise_terminated(signum, frame):
+    raise Terminated()

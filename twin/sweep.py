@@ -1,0 +1,291 @@
+"""Sweep plant and gain variations: ``python -m twin.sweep --vary mass=0.8:1.2:5 --vary friction=0.5:1.5:5``.
+
+Runs every variant of a grid (``NAME=LO:HI:N``, or a list ``NAME=V1,V2,...``) or of a Monte-Carlo
+sample (``--samples N`` with ``NAME=LO:HI`` ranges, drawn uniformly with ``--seed``) for one or
+more controllers, stepping the variants together (twin.batch: MuJoCo's batch on all cores, the
+controllers on arrays). Plant factors scale the MJCF's values (mass, friction, damping); ``gain.*``
+factors scale the sliding-mode gains; ``disturbance_N`` sets the disturbance. Writes a CSV of the
+metrics per controller and variant (SI units) and a plot of one metric over the variations (a
+heat map for a two-factor grid). Every user error ends with one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import itertools
+import math
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from control import CONTROLLERS
+from control.smc import SMCGains
+from twin.batch import run_batch
+from twin.cli import (
+    EXIT_SIGNAL,
+    EXIT_USAGE,
+    Parser,
+    add_condition_arguments,
+    check_output_path,
+    condition_fields,
+    raise_terminated,
+    write_atomic,
+)
+from twin.errors import ParameterError, TwinError
+from twin.plant import AXES
+from twin.simulation import RunConfig
+from twin.variants import DISTURBANCE, GAIN_PREFIX, PLANT_FACTORS, check_values, gain_names
+
+AXIS_METRICS = ("max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
+                "table_mean_abs_error_m", "input_std_N", "max_abs_current_A")
+"""Per-axis metrics of the CSV (``x1_max_abs_error_m``, ...)."""
+TOTAL_METRICS = ("energy_electrical_J", "energy_no_regen_J", "energy_motion_J")
+"""Whole-run metrics of the CSV."""
+MAX_VARIANTS = 100_000
+"""Most variants a sweep runs (beyond it a grid is a typo: 10 factors of 10 values)."""
+
+
+def variation_spec(text: str) -> tuple[str, list[float] | tuple[float, float]]:
+    """argparse type of ``--vary``: ``NAME=LO:HI:N`` (grid), ``NAME=V1,V2,...`` (list) or ``NAME=LO:HI``
+    (range, for --samples)."""
+    name, sep, spec = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"'{text}' is not NAME=LO:HI:N, NAME=V1,V2,... or NAME=LO:HI")
+    try:
+        if ":" in spec:
+            parts = spec.split(":")
+            if len(parts) == 2:
+                lo, hi = float(parts[0]), float(parts[1])
+                if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                    raise ValueError
+                return name, (lo, hi)
+            if len(parts) != 3:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if not (math.isfinite(lo) and math.isfinite(hi) and 1 <= n <= MAX_VARIANTS):
+                raise ValueError
+            return name, np.linspace(lo, hi, n).tolist()
+        values = [float(v) for v in spec.split(",")]
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError
+        return name, values
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"'{text}': the values must be LO:HI:N (finite numbers, N from 1 to {MAX_VARIANTS}), "
+            "V1,V2,... or LO:HI with LO <= HI") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = Parser(prog="python -m twin.sweep", description=__doc__.split("\n\n")[0])
+    names = [*PLANT_FACTORS, DISTURBANCE, *(GAIN_PREFIX + g for g in gain_names(SMCGains))]
+    p.add_argument("--vary", type=variation_spec, action="append", required=True, metavar="NAME=VALUES",
+                   help=f"a variation and its values (repeat for more): {', '.join(names)}; "
+                        "factors on the MJCF's or the preset's values, disturbance_N in N")
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="Monte Carlo: N variants drawn uniformly from the --vary ranges (LO:HI) with --seed, "
+                        "instead of the grid of all combinations")
+    p.add_argument("--controller", nargs="+", choices=list(CONTROLLERS), default=["asmcu"],
+                   help="control laws to sweep (default: asmcu)")
+    add_condition_arguments(p)
+    p.add_argument("--threads", type=int, default=0, metavar="N",
+                   help="threads stepping the physics (default: 0, all cores)")
+    p.add_argument("--batch-size", type=int, default=256, metavar="N",
+                   help="most variants simulated at once (default: %(default)s)")
+    p.add_argument("--out", type=Path, default=Path("sweep.csv"), metavar="FILE.csv",
+                   help="metrics per controller and variant (default: %(default)s)")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                   help="plot of --metric over the variations (default: the CSV's name with .png)")
+    p.add_argument("--metric", choices=[*AXIS_METRICS, *TOTAL_METRICS], default="max_abs_error_m",
+                   help="metric of the plot and the summary; per-axis ones are the larger of the axes "
+                        "(default: %(default)s)")
+    return p
+
+
+def variations(specs: list[tuple[str, object]], samples: int | None, seed: int) -> list[tuple[tuple[str, float], ...]]:
+    """The variants a sweep runs: all combinations of the grid, or ``samples`` Monte-Carlo draws."""
+    names = [name for name, _ in specs]
+    if len(set(names)) != len(names):
+        raise ParameterError(f"a variation is given twice: {', '.join(names)}")
+    if samples is None:
+        ranges = [name for name, values in specs if isinstance(values, tuple)]
+        if ranges:
+            raise ParameterError(f"{ranges[0]}: a range LO:HI needs --samples N (or give LO:HI:N for a grid)")
+        count = math.prod(len(values) for _, values in specs)
+        if count > MAX_VARIANTS:
+            raise ParameterError(f"the grid has {count} variants, more than {MAX_VARIANTS}")
+        grid = itertools.product(*(values for _, values in specs))
+        chosen = [tuple(zip(names, combo)) for combo in grid]
+    else:
+        if not 1 <= samples <= MAX_VARIANTS:
+            raise ParameterError(f"--samples must be 1 to {MAX_VARIANTS}, got {samples}")
+        rng = np.random.default_rng(seed)
+        columns = []
+        for _, values in specs:
+            if isinstance(values, tuple):
+                columns.append(rng.uniform(values[0], values[1], samples).tolist())
+            else:
+                columns.append([values[i] for i in rng.integers(0, len(values), samples)])
+        chosen = [tuple(zip(names, row)) for row in zip(*columns)]
+    for variant in chosen:
+        check_values(dict(variant), gain_names(SMCGains))
+    return chosen
+
+
+def csv_text(names: list[str], rows: list[tuple[str, int, tuple, dict]]) -> str:
+    """The CSV of a sweep: controller, variant, the variations, status, then the metrics (SI)."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(["controller", "variant", *names, "status", "simulated_s", *TOTAL_METRICS,
+                     *(f"{axis}_{m}" for axis in AXES for m in AXIS_METRICS), "message"])
+    for controller, index, variant, report in rows:
+        writer.writerow([controller, index, *(repr(v) for _, v in variant), report["status"],
+                         repr(report["simulated_s"]), *(repr(report[m]) for m in TOTAL_METRICS),
+                         *(repr(report["axes"][axis][m]) for axis in AXES for m in AXIS_METRICS),
+                         report["message"]])
+    return out.getvalue()
+
+
+def metric_value(report: dict, metric: str) -> float:
+    """The plotted metric of a report: the larger of the axes for a per-axis one; NaN if not ok."""
+    if report["status"] != "ok":
+        return math.nan
+    if metric in TOTAL_METRICS:
+        return report[metric]
+    return max(report["axes"][axis][metric] for axis in AXES)
+
+
+def _display(metric: str) -> tuple[str, float]:
+    """Label and scale of a metric on the plot (errors in um at the edge)."""
+    if metric.endswith("_m"):
+        return metric[:-2].replace("_", " ") + " [um]", 1e6
+    unit = metric.rsplit("_", 1)[1]
+    return metric[: -len(unit) - 1].replace("_", " ") + f" [{unit}]", 1.0
+
+
+def plot_png(names: list[str], grid: bool, results: dict[str, list[tuple[tuple, dict]]], metric: str) -> bytes:
+    """A PNG of ``metric`` over the variations, one panel per controller: a heat map for a
+    two-factor grid, lines for one factor, a scatter of the first two factors otherwise."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    label, scale = _display(metric)
+    fig, axes = plt.subplots(1, len(results), figsize=(4.6 * len(results), 3.8), squeeze=False)
+    for ax, (controller, runs) in zip(axes[0], results.items()):
+        values = np.array([metric_value(r, metric) for _, r in runs]) * scale
+        points = np.array([[v for _, v in variant] for variant, _ in runs])
+        if len(names) == 1:
+            ax.plot(points[:, 0], values, "o-" if grid else "o")
+            ax.set_ylabel(label)
+        elif grid and len(names) == 2:
+            xs, ys = sorted(set(points[:, 0])), sorted(set(points[:, 1]))
+            image = np.full((len(ys), len(xs)), np.nan)
+            for (x, y), v in zip(points[:, :2], values):
+                image[ys.index(y), xs.index(x)] = v
+            mesh = ax.pcolormesh(_edges(xs), _edges(ys), image, shading="flat", cmap="viridis")
+            fig.colorbar(mesh, ax=ax, label=label)
+            if image.size <= 100:
+                for iy, y in enumerate(ys):
+                    for ix, x in enumerate(xs):
+                        ax.text(x, y, f"{image[iy, ix]:.3g}", ha="center", va="center", fontsize=7, color="w")
+            ax.set_ylabel(names[1])
+        else:
+            sc = ax.scatter(points[:, 0], points[:, 1], c=values, cmap="viridis", s=14)
+            fig.colorbar(sc, ax=ax, label=label)
+            ax.set_ylabel(names[1])
+        ax.set_xlabel(names[0])
+        ax.set_title(controller)
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def _edges(centres: list[float]) -> np.ndarray:
+    """Cell edges around sorted grid values (a single value gets a cell of +-5 %)."""
+    c = np.asarray(centres, dtype=float)
+    if c.size == 1:
+        half = 0.05 * abs(c[0]) or 0.5
+        return np.array([c[0] - half, c[0] + half])
+    mid = (c[1:] + c[:-1]) / 2.0
+    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
+
+
+def summary(metric: str, results: dict[str, list[tuple[tuple, dict]]]) -> str:
+    label, scale = _display(metric)
+    lines = [f"{'controller':<11}{'variants':>9}{'ok':>6}  {label}: best / median / worst, worst variant"]
+    for controller, runs in results.items():
+        values = np.array([metric_value(r, metric) for _, r in runs])
+        ok = np.isfinite(values)
+        line = f"{controller:<11}{len(runs):>9}{int(ok.sum()):>6}"
+        if ok.any():
+            worst = int(np.nanargmax(values))
+            where = ", ".join(f"{n}={v:.4g}" for n, v in runs[worst][0])
+            line += (f"  {np.nanmin(values) * scale:.4g} / {np.nanmedian(values) * scale:.4g} / "
+                     f"{values[worst] * scale:.4g}  ({where})")
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.threads < 0:
+        parser.error(f"--threads must be >= 0, got {args.threads}")
+    if args.batch_size < 1:
+        parser.error(f"--batch-size must be >= 1, got {args.batch_size}")
+    plot = args.plot or args.out.with_suffix(".png")
+    names = [name for name, _ in args.vary]
+    grid = args.samples is None
+    previous_term = signal.signal(signal.SIGTERM, raise_terminated)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    results: dict[str, list[tuple[tuple, dict]]] = {}
+    interrupted = None
+    try:
+        for path in (args.out, plot):
+            check_output_path(path)
+        chosen = variations(args.vary, args.samples, args.seed)
+        total, started = len(chosen) * len(args.controller), time.perf_counter()
+        for n, controller in enumerate(args.controller):
+            configs = [RunConfig(controller=controller, variation=v, **condition_fields(args)) for v in chosen]
+
+            def progress(done: int, n=n) -> None:
+                print(f"sweep: {n * len(chosen) + done}/{total} runs ({time.perf_counter() - started:.1f} s)",
+                      file=sys.stderr, flush=True)
+            runs = run_batch(configs, args.threads, args.batch_size, progress=progress)
+            results[controller] = [(v, report) for v, (_, report) in zip(chosen, runs)]
+            stopped = [r for r, _ in runs if r.status == "interrupted"]
+            if stopped:
+                interrupted = stopped[0]
+                break
+        rows = [(c, i, v, report) for c, runs in results.items() for i, (v, report) in enumerate(runs)]
+        try:
+            write_atomic(args.out, csv_text(names, rows))
+            write_atomic(plot, plot_png(names, grid, results, args.metric))
+        except OSError as exc:
+            raise TwinError(f"cannot write the results ({exc.strerror or exc})") from None
+    except TwinError as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as exc:    # a signal outside the loop (while loading): nothing ran
+        print(f"{parser.prog}: interrupted by {getattr(exc, 'signal_name', 'SIGINT')} before the sweep",
+              file=sys.stderr)
+        return EXIT_SIGNAL[getattr(exc, "signal_name", "SIGINT")]
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
+    print(summary(args.metric, results))
+    print(f"wrote {args.out} and {plot}")
+    if interrupted is not None:
+        print(f"{parser.prog}: {interrupted.message}; the results so far are written", file=sys.stderr)
+        return EXIT_SIGNAL[interrupted.signal or "SIGINT"]
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

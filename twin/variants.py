@@ -1,0 +1,94 @@
+"""Plant and gain variations of a run: what a sweep varies, as factors on the model's values.
+
+A variant is a set of named values. The plant factors scale fields of the compiled MJCF model
+(1 keeps the file's value), so a variant is the plant a user would get by editing those numbers
+in the MJCF; the gain factors scale the sliding-mode controllers' Table 2/3 gains; the
+disturbance replaces the scenario's. One function computes each variant's model fields, for a
+single run (:func:`apply_plant_factors`) and for a batch (twin.batch), so both simulate the
+same plant bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+
+import mujoco
+import numpy as np
+
+from twin.errors import ParameterError
+from twin.plant import AXES
+
+PLANT_FACTORS = {
+    "mass": "mass and inertia of each carriage, the body of slide joint x1/x2 (what rides on it keeps its own)",
+    "friction": "Coulomb friction: the frictionloss of every joint (slides and rotors)",
+    "damping": "viscous damping: the damping of every joint (slides and rotors)",
+}
+"""Plant factor name -> what it scales (a factor multiplies the MJCF's values)."""
+
+DISTURBANCE = "disturbance_N"
+"""The variant value that sets the external disturbance d of both axes [N] (eq. 3 sign)."""
+
+GAIN_PREFIX = "gain."
+"""``gain.<name>`` scales one Table 2/3 gain of both axes (``gain.k``, ``gain.lambda``, ...)."""
+
+
+def _carriage_bodies(model: mujoco.MjModel) -> list[int]:
+    return [int(model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, axis)]) for axis in AXES]
+
+
+def plant_fields(model: mujoco.MjModel, factors: Mapping[str, float]) -> dict[str, np.ndarray]:
+    """The model fields the plant factors change, with their new values (copies).
+
+    Args:
+        model: the model as compiled from its MJCF (the factors scale its values).
+        factors: plant factor name -> scale factor (names of :data:`PLANT_FACTORS`).
+    """
+    fields: dict[str, np.ndarray] = {}
+    if "mass" in factors:
+        bodies = _carriage_bodies(model)
+        mass, inertia = model.body_mass.copy(), model.body_inertia.copy()
+        mass[bodies] *= factors["mass"]
+        inertia[bodies] *= factors["mass"]
+        fields["body_mass"], fields["body_inertia"] = mass, inertia
+    if "friction" in factors:
+        fields["dof_frictionloss"] = model.dof_frictionloss * factors["friction"]
+    if "damping" in factors:
+        fields["dof_damping"] = model.dof_damping * factors["damping"]
+    return fields
+
+
+def apply_plant_factors(model: mujoco.MjModel, factors: Mapping[str, float]) -> None:
+    """Scale ``model``'s fields in place and recompute its derived constants (as the compiler would)."""
+    for name, values in plant_fields(model, factors).items():
+        getattr(model, name)[:] = values
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+
+
+def check_values(values: Mapping[str, float], gain_names: tuple[str, ...]) -> None:
+    """Raise ParameterError for an unknown name or a factor that is not a positive finite number."""
+    for name, value in values.items():
+        known = name in PLANT_FACTORS or name == DISTURBANCE or (
+            name.startswith(GAIN_PREFIX) and name[len(GAIN_PREFIX):] in gain_names)
+        if not known:
+            choices = [*PLANT_FACTORS, DISTURBANCE, *(GAIN_PREFIX + g for g in gain_names)]
+            raise ParameterError(f"unknown variation '{name}' (choose from {', '.join(choices)})")
+        if not np.isfinite(value) or (name != DISTURBANCE and value <= 0.0):
+            what = "a finite force in N" if name == DISTURBANCE else "a positive finite factor"
+            raise ParameterError(f"variation {name} must be {what}, got {value!r}")
+
+
+def scale_gains(gains, factors: Mapping[str, float]):
+    """A Table 2/3 gain row (control.smc.SMCGains) with the ``gain.`` factors applied.
+
+    Factors may be floats (one run) or arrays (a batch, one element per variant).
+    """
+    by_key = {f.metadata.get("key", f.name): f.name for f in dataclasses.fields(gains)}
+    changes = {by_key[name[len(GAIN_PREFIX):]]: getattr(gains, by_key[name[len(GAIN_PREFIX):]]) * value
+               for name, value in factors.items() if name.startswith(GAIN_PREFIX)}
+    return dataclasses.replace(gains, **changes)
+
+
+def gain_names(gains_type) -> tuple[str, ...]:
+    """The names users give the gains of a Table 2/3 row (its params.toml keys)."""
+    return tuple(f.metadata.get("key", f.name) for f in dataclasses.fields(gains_type))

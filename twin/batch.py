@@ -1,6 +1,6 @@
 """Many variants of one run stepped together: MuJoCo's batch for the physics, the laws on arrays.
 
-A batch runs configurations that differ only in their variation (twin.variants: plant factors,
+A batch runs configurations that differ only in their variation (twin.variation: plant factors,
 gain factors, disturbance) and otherwise share controller, scenario, model file, trajectory,
 duration, profile and seed. Every control period:
 
@@ -44,7 +44,7 @@ from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
 from twin.recorder import run_columns
 from twin.sensors import Encoder
 from twin.simulation import RunConfig, Setup, build_controller, describe_run, prepare, report_of, vary
-from twin.variants import PLANT_FACTORS, plant_fields
+from twin.variation import PLANT_FACTORS, plant_fields
 
 
 class BatchFeedDrive(FeedDrive):
@@ -55,7 +55,7 @@ class BatchFeedDrive(FeedDrive):
 
     Args:
         plants: one plant per variant, all of the same model file.
-        field_names: the model fields the variants change (twin.variants.plant_fields).
+        field_names: the model fields the variants change (twin.variation.plant_fields).
         nthread: threads of the batch (0: all cores).
     """
 

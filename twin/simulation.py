@@ -26,7 +26,7 @@ from twin.recorder import Sink
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.sensors import Encoder, Sensor
 from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory
-from twin.variants import (
+from twin.variation import (
     DISTURBANCE,
     GAIN_PREFIX,
     PLANT_FACTORS,
@@ -61,7 +61,7 @@ class RunConfig:
         delay_steps: computation delay in control periods, overriding the profile's (0 or 1).
         seed: seed of every random source of the run.
         params: controller parameter file; None uses the shipped control/params.toml.
-        variation: (name, value) pairs of twin.variants: plant factors on the MJCF's values,
+        variation: (name, value) pairs of twin.variation: plant factors on the MJCF's values,
             ``gain.<name>`` factors on the preset's gains, ``disturbance_N`` (what a sweep varies).
     """
 
@@ -144,7 +144,7 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
 
 
 def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
-    """``setup`` (without a variation) with ``variation`` applied: twin.variants' plant factors on a
+    """``setup`` (without a variation) with ``variation`` applied: twin.variation' plant factors on a
     copy of its model, gain factors on its preset, the disturbance; checked (raises TwinError)."""
     values = dict(variation)
     check_values(values, gain_names(SMCGains))

@@ -39,7 +39,7 @@ from twin.cli import (
 from twin.errors import ParameterError, TwinError
 from twin.plant import AXES
 from twin.simulation import RunConfig
-from twin.variants import DISTURBANCE, GAIN_PREFIX, PLANT_FACTORS, check_values, gain_names
+from twin.variation import DISTURBANCE, GAIN_PREFIX, PLANT_FACTORS, check_values, gain_names
 
 AXIS_METRICS = ("max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
                 "table_mean_abs_error_m", "input_std_N", "max_abs_current_A")

@@ -21,55 +21,13 @@ from pathlib import Path
 
 from control import DEFAULT_PARAMS_FILE
 from control.registry import sliding_mode
-from twin.plant import CONTROL_PERIOD_S
+from twin.paper import SIM_CONTROLLERS, UM, ratios, table4
+from twin.plant import AXES, CONTROL_PERIOD_S
 from twin.recorder import MemorySink
 from twin.report import DOCS, markdown_table, provenance, write_report
 from twin.simulation import RunConfig, prepare, run, run_many
 
-# Table 4 of the paper: max and mean |e| [um] per axis (x1, x2), total energy [J].
-PAPER_TABLE4 = {
-    "asmc": {"max": (2.50, 2.68), "mean": (0.77, 1.13), "energy_J": 20.9},
-    "smcu": {"max": (1.72, 2.45), "mean": (0.11, 0.13), "energy_J": 21.3},
-    "asmcu": {"max": (1.65, 2.44), "mean": (0.11, 0.13), "energy_J": 21.3},
-}
-CONTROLLERS = ("asmc", "asmcig", "smcu", "asmcu", "cascade")
-AXES = ("x1", "x2")
-UM = 1e6
-
-
-def _with_paper(value_um: float, paper: float | None) -> str:
-    return f"{value_um:.3f}" + (f" ({paper:.2f})" if paper is not None else "")
-
-
-def table4(reports: dict[str, dict]) -> list[str]:
-    head = ["controller", "max x1 [um]", "max x2 [um]", "mean x1 [um]", "mean x2 [um]", "std u x1 [N]",
-            "std u x2 [N]", "energy [J]", "eq. (31) energy [J]", "no regen. [J]"]
-    rows = []
-    for name in CONTROLLERS:
-        axes, paper = reports[name]["axes"], PAPER_TABLE4.get(name)
-        cells = [name]
-        for key, short in (("max_abs_error_m", "max"), ("mean_abs_error_m", "mean")):
-            cells += [_with_paper(axes[a][key] * UM, paper[short][i] if paper else None) for i, a in enumerate(AXES)]
-        cells += [f"{axes[a]['input_std_N']:.2f}" for a in AXES]
-        r = reports[name]
-        cells += [f"{r['energy_electrical_J']:.2f}" + (f" ({paper['energy_J']})" if paper else ""),
-                  f"{r['energy_motion_J']:.2f}", f"{r['energy_no_regen_J']:.2f}"]
-        rows.append(cells)
-    return markdown_table(head, rows)
-
-
-def ratios(reports: dict[str, dict]) -> list[str]:
-    head = ["metric", "axis", "ASMCU/ASMC twin", "ASMCU/ASMC paper", "SMCU/ASMC twin", "SMCU/ASMC paper"]
-    rows = []
-    for key, short in (("mean_abs_error_m", "mean"), ("max_abs_error_m", "max")):
-        for i, axis in enumerate(AXES):
-            asmc = reports["asmc"]["axes"][axis][key]
-            cells = [f"{short} abs e", axis]
-            for name in ("asmcu", "smcu"):
-                cells += [f"{reports[name]['axes'][axis][key] / asmc:.3f}",
-                          f"{PAPER_TABLE4[name][short][i] / PAPER_TABLE4['asmc'][short][i]:.3f}"]
-            rows.append(cells)
-    return markdown_table(head, rows)
+CONTROLLERS = SIM_CONTROLLERS
 
 
 READINGS = [("nominal", 3.0), ("nominal", 1.0), ("literal", 3.0), ("literal", 1.0), ("own-error", 3.0)]

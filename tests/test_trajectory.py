@@ -117,8 +117,8 @@ def test_csv_spacing_limit_is_inclusive(tmp_path):
 
 
 def test_unknown_and_missing_trajectories():
-    with pytest.raises(TrajectoryError, match="unknown trajectory 'circle'"):
-        get_trajectory("circle")
+    with pytest.raises(TrajectoryError, match="unknown trajectory 'spiral'"):
+        get_trajectory("spiral")
     with pytest.raises(TrajectoryError, match=r"not found|cannot read"):
         get_trajectory("/no/such/file.csv")
 

@@ -133,11 +133,72 @@ def _from_knots(name: str, knots: dict[str, list[tuple[float, tuple[float, float
     return Trajectory(name, duration, tuple(pos), tuple(vel), tuple(acc))
 
 
+# Circle for the contouring test (ISO 230-4 style; the paper's stated future work). Both axes
+# interpolate one circle of CIRCLE_RADIUS_M at CIRCLE_FEED_M_S, counter-clockwise, starting at the
+# home position (0, 0), the bottom of the circle (centre (0, R)), tangentially along +x1. The
+# feed ramps smoothly up and down along the circle itself (velocity 3 tau^2 - 2 tau^3 over
+# CIRCLE_RAMP_S, acceleration continuous), so every point of the motion lies on the circle; the
+# full revolution at constant feed starts where the ramp in ends (at CIRCLE_RAMP_S). At 100 mm/s on
+# 25 mm the centripetal acceleration is 0.4 m/s^2, and each axis reverses at speed twice (the
+# quadrant glitches of a circular test).
+CIRCLE_RADIUS_M = 0.025
+"""Radius of the contouring circle [m] (ISO 230-4 suggests 10 mm to 1 m)."""
+CIRCLE_FEED_M_S = 0.1
+"""Feed along the circle [m/s] (6 m/min, the nominal trajectory's peak speed)."""
+CIRCLE_RAMP_S = 0.4
+"""Duration of the feed ramp in and out [s] (as the nominal trajectory's start and stop)."""
+CIRCLE_DWELL_S = 0.2
+"""Rest at the end point [s] (as the nominal trajectory's)."""
+CIRCLE_CENTRE_M = (0.0, CIRCLE_RADIUS_M)
+"""Centre of the circle (x1, x2) [m]."""
+
+
+def circle_arc(t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Arc length [m], feed [m/s] and tangential acceleration [m/s^2] along the circle at ``t_s``.
+
+    Ramp in over CIRCLE_RAMP_S, one revolution at CIRCLE_FEED_M_S, ramp out, then rest.
+    """
+    f, tr = CIRCLE_FEED_M_S, CIRCLE_RAMP_S
+    t_full = 2.0 * math.pi * CIRCLE_RADIUS_M / f         # one revolution at constant feed
+    t = np.asarray(t_s, dtype=float)
+    tau_in = np.clip(t / tr, 0.0, 1.0)
+    tau_out = np.clip((t - tr - t_full) / tr, 0.0, 1.0)
+    cruise = np.clip(t - tr, 0.0, t_full)
+    s = f * tr * (tau_in**3 - tau_in**4 / 2) + f * cruise + f * tr * (tau_out - tau_out**3 + tau_out**4 / 2)
+    v = f * (3 * tau_in**2 - 2 * tau_in**3) - f * (3 * tau_out**2 - 2 * tau_out**3)
+    a = f / tr * (6 * tau_in * (1 - tau_in) - 6 * tau_out * (1 - tau_out))
+    return s, v, a
+
+
+def _circle() -> Trajectory:
+    r, (cx, cy) = CIRCLE_RADIUS_M, CIRCLE_CENTRE_M
+
+    def angle(t):
+        return circle_arc(t)[0] / r - math.pi / 2
+
+    def vel(t, i):
+        _, v, _ = circle_arc(t)
+        th = angle(t)
+        return (-np.sin(th), np.cos(th))[i] * v
+
+    def acc(t, i):
+        _, v, a = circle_arc(t)
+        th = angle(t)
+        return (-np.cos(th) * v**2 / r - np.sin(th) * a, -np.sin(th) * v**2 / r + np.cos(th) * a)[i]
+
+    duration = 2 * CIRCLE_RAMP_S + 2.0 * math.pi * r / CIRCLE_FEED_M_S + CIRCLE_DWELL_S
+    return Trajectory("circle", duration,
+                      (lambda t: cx + r * np.cos(angle(t)), lambda t: cy + r * np.sin(angle(t))),
+                      (lambda t: vel(t, 0), lambda t: vel(t, 1)), (lambda t: acc(t, 0), lambda t: acc(t, 1)))
+
+
 NAMED: dict[str, Callable[[], Trajectory]] = {
     "nominal": lambda: _from_knots("nominal", _NOMINAL_KNOTS, 1.0),
     "high-speed": lambda: _from_knots("high-speed", _NOMINAL_KNOTS, 2.0),
+    "circle": _circle,
 }
-"""Named trajectories: ``nominal`` (100 mm/s, 2.6 s) and ``high-speed`` (200 mm/s, 1.3 s, same path)."""
+"""Named trajectories: ``nominal`` (100 mm/s, 2.6 s), ``high-speed`` (200 mm/s, 1.3 s, same path) and
+``circle`` (25 mm radius at 100 mm/s, 2.57 s: the contouring test)."""
 
 
 # -- CSV --------------------------------------------------------------------------------

@@ -1,0 +1,40 @@
+"""Contouring errors of a two-axis path: radial deviation from a circle and distance to a reference path.
+
+The tracking error of each axis (``x_r - x``) also counts the lag along the path; what a machined
+part shows is the contour error, the distance of the actual tool point from the path, whatever the
+time. For a circle (ISO 230-4) it is the radial deviation ``|p - c| - R``; the circular deviation is
+the range max - min of the radius over the test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def radial_error_m(points_m: np.ndarray, centre_m: tuple[float, float], radius_m: float) -> np.ndarray:
+    """Signed radial deviation ``|p - c| - R`` [m] of points (n, 2) [m]: positive outside the circle."""
+    p = np.asarray(points_m, dtype=float)
+    return np.hypot(p[:, 0] - centre_m[0], p[:, 1] - centre_m[1]) - radius_m
+
+
+def contour_error_m(path_m: np.ndarray, points_m: np.ndarray) -> np.ndarray:
+    """Distance [m] of each point (n, 2) to the polyline ``path_m`` (m, 2), both in metres.
+
+    The nearest vertex is found with a k-d tree and the point projected on the two segments that
+    meet there. The polyline's own chord error (``h^2 / (8 r)`` for vertices ``h`` apart on a curve
+    of radius ``r``) bounds the accuracy: sample the path densely (1 um apart: below 0.01 nm on 25 mm).
+    """
+    path = np.asarray(path_m, dtype=float)
+    pts = np.asarray(points_m, dtype=float)
+    _, k = cKDTree(path).query(pts)
+    best = np.linalg.norm(pts - path[k], axis=1)
+    for a_idx, b_idx in ((k - 1, k), (k, k + 1)):
+        ok = (a_idx >= 0) & (b_idx < len(path))
+        a, b = path[np.clip(a_idx, 0, len(path) - 1)], path[np.clip(b_idx, 0, len(path) - 1)]
+        ab = b - a
+        length2 = np.einsum("ij,ij->i", ab, ab)
+        u = np.clip(np.einsum("ij,ij->i", pts - a, ab) / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
+        d = np.linalg.norm(pts - (a + u[:, None] * ab), axis=1)
+        best = np.where(ok, np.minimum(best, d), best)
+    return best

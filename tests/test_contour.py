@@ -34,10 +34,12 @@ def test_contour_error_of_a_circle_is_the_radial_error():
 
 
 def test_contour_error_ignores_the_lag_along_the_path():
-    """A point on the path, wherever along it, has no contour error; one beside a segment end has its distance."""
-    path = np.c_[np.linspace(0.0, 1.0, 11), np.zeros(11)]
-    np.testing.assert_allclose(contour_error_m(path, np.array([[0.33, 0.0], [0.5, 2e-6], [1.5, 0.0]])),
-                               [0.0, 2e-6, 0.5], atol=1e-15)
+    """A point on the path, wherever along it, has no contour error; one beside a segment end has its distance;
+    a dwell (the same vertex many times) does not hide the segments next to it."""
+    path = np.c_[np.r_[np.linspace(0.0, 1.0, 11), [1.0] * 50], np.zeros(61)]
+    np.testing.assert_allclose(contour_error_m(path, np.array([[0.33, 0.0], [0.5, 2e-6], [1.5, 0.0],
+                                                                  [0.97, 3e-6]])),
+                               [0.0, 2e-6, 0.5, 3e-6], atol=1e-15)
 
 
 def test_circle_trajectory_stays_on_the_circle():

@@ -36,3 +36,34 @@ def test_paper_experiment_script(tmp_path):
     text = out.read_text()
     for needle in ("| asmcig |", "(44.3)", "energy, ASMCU / ASMCIG", "One sample of computation delay"):
         assert needle in text
+
+
+def _reproduce(*args):
+    return subprocess.run([sys.executable, "-m", "twin.reproduce", *args], capture_output=True, text=True, cwd=REPO,
+                          timeout=300)
+
+
+def test_reproduce_command_reduced(tmp_path):
+    """python -m twin.reproduce on short runs writes results.md with every section and every figure."""
+    proc = _reproduce("--duration", "0.3", "--seeds", "2", "--out", str(tmp_path), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    text = (tmp_path / "results.md").read_text()
+    for needle in ("## The paper's claims", "33.33 %", "about 64 %", "reduced by 2 %", "## Table 4", "(2.50)",
+                   "## Table 5", "(44.3)", "## Fig. 16", "feed_drive_xy_je-10_be+10.xml", "## Fig. 17", "-67.9 %",
+                   "-35.5 %", "### paper-experiment", "circular deviation", "Wall time"):
+        assert needle in text, needle
+    figures = {p.name for p in (tmp_path / "figures").glob("*.png")}
+    for n in ("03", "04", "06", "07", "08", "09", "10", "11", "12", "13", "14", "15", "16", "17"):
+        assert any(f.startswith(f"fig{n}-") for f in figures), n
+    assert {"contour-circle-paper-sim.png", "contour-circle-paper-experiment.png"} <= figures
+    for name in figures:     # every image the report links exists
+        assert f"figures/{name}" in text
+
+
+def test_reproduce_bad_input_is_one_line(tmp_path):
+    """An unknown option or a bad value: one line on stderr, exit status 2, nothing written."""
+    for args in (["--bogus"], ["--seeds", "0"], ["--duration", "-1"], ["--processes", "x"]):
+        proc = _reproduce(*args, "--out", str(tmp_path / "out"))
+        assert proc.returncode == 2, args
+        assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "out").exists()

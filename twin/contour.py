@@ -22,10 +22,12 @@ def contour_error_m(path_m: np.ndarray, points_m: np.ndarray) -> np.ndarray:
     """Distance [m] of each point (n, 2) to the polyline ``path_m`` (m, 2), both in metres.
 
     The nearest vertex is found with a k-d tree and the point projected on the two segments that
-    meet there. The polyline's own chord error (``h^2 / (8 r)`` for vertices ``h`` apart on a curve
-    of radius ``r``) bounds the accuracy: sample the path densely (1 um apart: below 0.01 nm on 25 mm).
+    meet there (repeated vertices, where the path dwells, are dropped first). The polyline's own
+    chord error (``h^2 / (8 r)`` for vertices ``h`` apart on a curve of radius ``r``) bounds the
+    accuracy: sample the path densely (1 um apart: below 0.01 nm on 25 mm).
     """
     path = np.asarray(path_m, dtype=float)
+    path = path[np.r_[True, np.any(np.diff(path, axis=0) != 0.0, axis=1)]]   # a repeated vertex (a dwell)
     pts = np.asarray(points_m, dtype=float)
     _, k = cKDTree(path).query(pts)
     best = np.linalg.norm(pts - path[k], axis=1)

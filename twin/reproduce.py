@@ -332,7 +332,7 @@ def draw_figures(r: Results, directory: Path) -> dict[str, Path]:
     f["10"] = figures.time_series(d / "fig10-exp-control-input.png", "Fig. 10: control input, experiment (trial 1)",
                                   two, "force_cmd_N", "u [N]")
     f["11"] = figures.time_series(d / "fig11-uncertainty-state.png", "Fig. 11: uncertainty state z, ASMCU, experiment",
-                                  {"ASMCU": exp["asmcu"]}, "ctrl/z_m", "z [um]", UM)
+                                  {"ASMCU": exp["asmcu"]}, "ctrl/z_m", "z [mm]", 1e3)
     f["12"] = figures.time_series(d / "fig12-adaptive-gain-mu.png", "Fig. 12: adaptive gain mu (eq. 21), ASMCU, "
                                   "experiment", {"ASMCU": exp["asmcu"]}, "ctrl/mu_m_s2", "mu [m/s^2]")
     f["12b"] = figures.time_series(d / "fig12b-adaptive-gain-k-hat.png", "Adaptive gain k_hat (eq. 13), experiment",
@@ -380,6 +380,9 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         return ", ".join(format(value(a), fmt) for a in AXES)
 
     u = r.exp_series["asmcu"]
+
+    def z_peak(axis):
+        return float(np.abs(u[f"{axis}/ctrl/z_m"]).max())
     mean_sum, max_sum = error("mean_abs_error_m"), error("max_abs_error_m")
     lines = [
         "# The paper's sections V and VI in the twin",
@@ -405,6 +408,18 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "rows below the first three are the comparisons the paper makes in sections V and VI.",
         "",
         *claims_table(r),
+        "",
+        "Where the twin disagrees: its maximum errors are set by the start-up transient, where the axes "
+        "break away from static friction (in the experiment ASMC's maxima occur at t = "
+        f"{per_axis(lambda a: spread([tr['axes'][a]['max_abs_error_time_s'] for tr in t['asmc']]), 's')} s, "
+        f"ASMCU's at {per_axis(lambda a: spread([tr['axes'][a]['max_abs_error_time_s'] for tr in t['asmcu']]), 's')}"
+        " s, x1 and x2, mean [min, max] over the trials; x2 starts at 0.2 s), and that transient changes "
+        "little between the controllers, so the maximum-error claim is only partly reproduced. The energy "
+        "claim's premise, similar tracking, holds "
+        f"for the average error (ASMCU's is {trial_mean('asmcu', mean_sum) / trial_mean('asmcig', mean_sum):.2f} "
+        "of ASMCIG's) but not for the maximum; and the twin's ASMCIG costs far more extra energy than the "
+        "paper's, with a std(u) raised as much as the paper's (Figs. 13, 15). In "
+        "simulation SMCU slightly beats ASMCU, where the paper has ASMCU slightly ahead.",
         "",
         "## Table 4: simulation (paper-sim)",
         "",
@@ -462,10 +477,12 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "",
         "Reproduces Figs. 6 (\"Simulation results of tracking error\") and 7 (\"... of control input signal\"), "
         "ASMC, SMCU and ASMCU in paper-sim. The paper shows ASMC's error larger on both axes and the "
-        "compensated controllers' inputs slightly larger; in the twin ASMC's error carries the 30 N "
-        "disturbance until its adaptive gain has grown, while SMCU and ASMCU cancel it through the "
-        f"compensator (std u x1: ASMC {sim['asmc']['axes']['x1']['input_std_N']:.2f} N, ASMCU "
-        f"{sim['asmcu']['axes']['x1']['input_std_N']:.2f} N).",
+        "compensated controllers' inputs slightly larger. In the twin ASMC's mean error is "
+        f"{mean_sum(sim['asmc']) / mean_sum(sim['asmcu']):.1f} times ASMCU's (both axes summed); ASMC carries a "
+        "near-constant error through the run where SMCU and ASMCU settle near zero once the compensator has "
+        "taken up the disturbance. The inputs are set by the motion (inertia, friction, d): ASMCU's std(u) is "
+        f"{per_axis(lambda a: sim['asmcu']['axes'][a]['input_std_N'] / sim['asmc']['axes'][a]['input_std_N'], '.4f')}"
+        " of ASMC's (x1, x2).",
         "",
         img("6", "Fig. 6"), "", img("7", "Fig. 7"),
         "",
@@ -483,10 +500,13 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "Reproduces Figs. 11 (\"Uncertainty state\", z of eqs. 14-19) and 12 (\"Controller gain mu\", eq. 21, "
         "mu(0) = 0), ASMCU in paper-experiment, trial 1; the second figure adds the sliding-mode gain k_hat "
         "of eq. (13) of ASMC and ASMCU. The paper says the uncertainty states converge to zero and mu "
-        "reaches large final values: in the twin z ends at "
-        f"{per_axis(lambda a: u[f'{a}/ctrl/z_m'][-1] * UM, '.2f')} um (x1, x2) after a largest excursion of "
-        f"{per_axis(lambda a: np.abs(u[f'{a}/ctrl/z_m']).max() * UM, '.1f')} um, and mu ends at "
-        f"{per_axis(lambda a: u[f'{a}/ctrl/mu_m_s2'][-1], '.3g')} m/s^2.",
+        "reaches large final values. In the twin the largest |z| is "
+        f"{per_axis(lambda a: z_peak(a) * 1e3, '.2f')} mm (x1, x2) and z ends at "
+        f"{per_axis(lambda a: u[f'{a}/ctrl/z_m'][-1] * 1e3, '.2f')} mm: "
+        + ("it returns close to zero (below a tenth of its peak) on both axes" if all(
+            abs(u[f"{a}/ctrl/z_m"][-1]) < 0.1 * z_peak(a) for a in AXES) else
+           "it has not returned to zero by the end of the run, unlike the paper's")
+        + f"; mu grows from 0 to {per_axis(lambda a: u[f'{a}/ctrl/mu_m_s2'][-1], '.3g')} m/s^2.",
         "",
         img("11", "Fig. 11"), "", img("12", "Fig. 12"), "", img("12b", "k_hat"),
         "",
@@ -540,7 +560,7 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "## Contouring: a circle interpolated by both axes (beyond the paper)",
         "",
         f"The paper names contouring as future work. ISO 230-4 style circular test: radius "
-        f"{CIRCLE_RADIUS_M * 1e3:g} mm, feed {CIRCLE_FEED_M_S * 1e3:g} mm/s ({CIRCLE_FEED_M_S * 6e4:g} m/min), "
+        f"{CIRCLE_RADIUS_M * 1e3:g} mm, feed {CIRCLE_FEED_M_S * 1e3:g} mm/s ({CIRCLE_FEED_M_S * 60:g} m/min), "
         f"counter-clockwise from the home position (the bottom of the circle, centre "
         f"({CIRCLE_CENTRE_M[0] * 1e3:g}, {CIRCLE_CENTRE_M[1] * 1e3:g}) mm), the feed ramped up and down along "
         f"the circle in {CIRCLE_RAMP_S:g} s (`circle` in twin/trajectory.py), centripetal acceleration "

@@ -418,8 +418,10 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "claim's premise, similar tracking, holds "
         f"for the average error (ASMCU's is {trial_mean('asmcu', mean_sum) / trial_mean('asmcig', mean_sum):.2f} "
         "of ASMCIG's) but not for the maximum; and the twin's ASMCIG costs far more extra energy than the "
-        "paper's, with a std(u) raised as much as the paper's (Figs. 13, 15). In "
-        "simulation SMCU slightly beats ASMCU, where the paper has ASMCU slightly ahead.",
+        "paper's, with a std(u) raised as much as the paper's (Figs. 13, 15). In simulation ASMCU's mean and "
+        f"maximum errors are {mean_sum(sim['asmcu']) / mean_sum(sim['smcu']):.2f} and "
+        f"{max_sum(sim['asmcu']) / max_sum(sim['smcu']):.2f} of SMCU's (both axes summed), where the paper has "
+        "ASMCU slightly ahead.",
         "",
         "## Table 4: simulation (paper-sim)",
         "",

@@ -144,7 +144,7 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
 
 
 def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
-    """``setup`` (without a variation) with ``variation`` applied: twin.variation' plant factors on a
+    """``setup`` (without a variation) with ``variation`` applied: twin.variation's plant factors on a
     copy of its model, gain factors on its preset, the disturbance; checked (raises TwinError)."""
     values = dict(variation)
     check_values(values, gain_names(SMCGains))

@@ -79,8 +79,8 @@ class Controller:
     def update(self, x_r: Sequence[float], v_r: Sequence[float], a_r: Sequence[float],
                x: Sequence[float], v: Sequence[float]) -> list[float]:
         """Force commands [N] of all axes; arguments are per-axis sequences (see AxisController)."""
-        return [law.update(*args) for law, *args in zip(self._laws, x_r, v_r, a_r, x, v)]
+        return [law.update(r, rv, ra, m, mv) for law, r, rv, ra, m, mv in zip(self._laws, x_r, v_r, a_r, x, v)]
 
-    def signals(self) -> tuple[float, ...]:
+    def signals(self) -> list[float]:
         """Internal signals of all axes, in the order of ``signal_names``."""
-        return tuple(s for law in self._laws for s in law.signals())
+        return [s for law in self._laws for s in law.signals()]

@@ -67,3 +67,13 @@ def test_reproduce_bad_input_is_one_line(tmp_path):
         assert proc.returncode == 2, args
         assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr, proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_bench_script(tmp_path):
+    out = tmp_path / "performance.md"
+    _script("bench.py", "--duration", "0.05", "--repeat", "1", "--variants", "4", "--singles", "1",
+            "--batch-duration", "0.05", "--soak", "0.2", "--out", str(out))
+    text = out.read_text()
+    for needle in ("| asmcu |", "| cascade |", "Target 1.3x", "run_batch, 4 variants", "Memory of a long run",
+                   '"peak_rss_MB"'):
+        assert needle in text

@@ -3,8 +3,9 @@
 For ``python -m twin.run --controller asmcu`` in paper-sim, best of ``--repeat``, three cases: no
 recording; ``--rrd`` and ``--mcap`` without renders; ``--rrd`` and ``--mcap`` with renders (the
 target: at most 1.5x the run without them). Two measures: the whole command as a user runs it
-(a subprocess, imports included), and the closed-loop run alone (in this process, after imports
-and set-up). Prints tables and JSON and writes docs/recording-benchmark.md.
+(a subprocess, imports included), and the closed-loop run alone (in this process, after set-up,
+until the files are finished), both with the recorders the CLI uses (files: a writer process
+beside the simulation, twin.writer). Prints tables and JSON and writes docs/recording-benchmark.md.
 
     python scripts/bench_recording.py [--duration 10] [--repeat 3]
 """
@@ -22,8 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from twin.observe import Recorders
-from twin.recording import RecordingOptions
+from twin.recording import RecordingOptions, open_recorders
 from twin.report import DOCS, markdown_table, provenance, write_report
 from twin.simulation import RunConfig, build_controller, prepare, run
 
@@ -31,7 +31,7 @@ from twin.simulation import RunConfig, build_controller, prepare, run
 def _timed_run(duration: float, options: RecordingOptions) -> float:
     setup = prepare(RunConfig(controller="asmcu", duration_s=duration))
     controller = build_controller(setup)
-    recorders = Recorders(setup, options, controller.signal_names)
+    recorders = open_recorders(setup, options, controller.signal_names)
     start = time.perf_counter()
     result, _ = run(setup, recorders.sinks, controller, recorders.block_steps)
     recorders.close()

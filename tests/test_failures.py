@@ -209,6 +209,8 @@ BAD_INPUTS = {
     "unwritable Rerun file": (lambda d: ["--rrd", "/proc/twin.rrd"], "/proc/twin.rrd: cannot write"),
     "unwritable MCAP file": (lambda d: ["--mcap", "/proc/twin.mcap"], "/proc/twin.mcap: cannot write"),
     "MCAP path is a directory": (lambda d: ["--mcap", str(d)], "is a directory"),
+    "Rerun and MCAP to one file": (lambda d: ["--rrd", str(d / "run.out"), "--mcap", str(d / "run.out")],
+                                   "--rrd and --mcap name the same file"),
 }
 
 
@@ -287,3 +289,17 @@ def test_a_mujoco_warning_stops_the_run():
                              [_WarnOnce(plant)], block_steps=1000)
     assert result.status == "diverged" and "mjWARN_BADQACC" in result.message
     assert result.steps == 1000
+
+
+def test_a_recording_that_cannot_be_written_fails_alone(tmp_path):
+    """A full disk (here /dev/full) under the MCAP file: the run goes on, the metrics and the Rerun
+    recording are written, and the failure is one line with exit status 1."""
+    rrd, metrics = tmp_path / "run.rrd", tmp_path / "m.json"
+    proc = run_cli("--duration", "0.5", "--no-render", "--mcap", "/dev/full", "--rrd", str(rrd),
+                   "--metrics-json", str(metrics))
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "recording /dev/full" in lines[0] and "Traceback" not in proc.stderr
+    assert json.loads(metrics.read_text())["status"] == "ok"
+    import rerun as rr
+    assert sum(1 for _ in rr.chunk.RrdReader(str(rrd)).stream()) > 10

@@ -134,6 +134,18 @@ def _finite(value):
     return value
 
 
+def check_distinct_outputs(outputs: dict[str, Path | None]) -> None:
+    """Refuse two output options naming one file (raises TwinError): they would overwrite each other."""
+    seen: dict[str, str] = {}
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        key = os.path.realpath(path)
+        if key in seen:
+            raise TwinError(f"{seen[key]} and {option} name the same file {path}; give each its own")
+        seen[key] = option
+
+
 def check_output_path(path: Path) -> None:
     """Refuse, before anything runs, an output path that cannot be written (raises TwinError).
 

@@ -61,6 +61,8 @@ class Recorders:
                  params_text: str = ""):
         self.options = options
         self.viewer_url: str | None = None
+        self.errors: list[str] = []
+        """What failed while recording (a live recorder raises instead)."""
         self.rec: rr.RecordingStream | None = None
         electrical = {p.name: p for p in setup.plant.params}
         consumers: list[Sink] = []

@@ -25,6 +25,7 @@ from twin.cli import (
     EXIT_USAGE,
     Parser,
     add_condition_arguments,
+    check_distinct_outputs,
     check_output_path,
     condition_fields,
     port,
@@ -33,7 +34,7 @@ from twin.cli import (
     write_json_atomic,
 )
 from twin.errors import TwinError
-from twin.recording import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, RecordingOptions
+from twin.recording import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, RecordingOptions, open_recorders
 from twin.render import DEFAULT_FRAME_HZ
 from twin.simulation import RunConfig, Setup, build_controller, prepare, run
 
@@ -147,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     # `kill -INT` (and Ctrl-C) end a run or a --serve session wherever it was started.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
+        check_distinct_outputs({"--metrics-json": args.metrics_json, "--rrd": args.rrd, "--mcap": args.mcap})
         for path in (args.metrics_json, args.rrd, args.mcap):
             if path is not None:
                 check_output_path(path)
@@ -159,23 +161,24 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         controller = build_controller(setup)
         params_path = args.params or DEFAULT_PARAMS_FILE
+        output_errors: list[str] = []
         if options.any:
-            from twin.observe import Recorders  # imports Rerun and Foxglove: only when recording
             try:
-                recorders = Recorders(setup, options, controller.signal_names, params_path.read_text())
+                recorders = open_recorders(setup, options, controller.signal_names, params_path.read_text())
             except (OSError, RuntimeError) as exc:  # a recorder that cannot start (a port, a viewer)
                 raise TwinError(f"cannot start the recorders: {' '.join(str(exc).split())}") from None
             if recorders.viewer_url:
                 print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
             result, report = run(setup, recorders.sinks, controller, recorders.block_steps)
             recorders.close()
+            output_errors = list(recorders.errors)
         else:
             result, report = run(setup, (), controller)
         if args.metrics_json is not None:
             try:
                 write_json_atomic(args.metrics_json, report)
-            except OSError as exc:
-                raise TwinError(f"{args.metrics_json}: cannot write metrics ({exc.strerror or exc})") from None
+            except OSError as exc:      # checked before the run, so the run (and its recordings) stand: exit 1
+                output_errors.append(f"{args.metrics_json}: cannot write metrics ({exc.strerror or exc})")
     except TwinError as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -185,11 +188,15 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous_term)
     print(summary(report))
+    for error in output_errors:
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
     if result.status == "interrupted":
         print(f"{parser.prog}: {result.message}", file=sys.stderr)
         return EXIT_SIGNAL[result.signal or "SIGINT"]
     if result.status != "ok":
         print(f"{parser.prog}: error: {result.message}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    if output_errors:
         return EXIT_RUN_FAILED
     if options.serve:
         print("serving the recording; Ctrl-C to stop", flush=True)

@@ -1,0 +1,162 @@
+"""File recordings written by a process of their own, on the machine's other core.
+
+A run recorded to files (``--rrd``, ``--mcap``, with or without renders) hands its blocks to a
+forked writer process, which imports Rerun and the Foxglove SDK, builds the recorders
+(twin.observe) and writes the files while the simulation goes on. The simulation's process never
+imports them, and its share of the recording is one copy of each block into a queue; the imports
+(about half a second), the encoding and the renders' hand-off happen beside it. On a machine
+with two cores this is what keeps a recorded run near the cost of an unrecorded one.
+
+The writer ignores SIGINT and SIGTERM: the simulation decides when the run ends and always sends
+the status, after which the writer finishes every file. If the simulation's process dies without
+a word, the writer notices (its parent changes) and finishes the files as ``interrupted``. A
+recorder that fails (a full disk) is dropped with its error; the others go on, and the error is
+reported when the run ends.
+
+Live viewing (``--serve``, ``--spawn``, ``--connect``, ``--realtime``) stays in the simulation's
+process (twin.observe), where the viewer's server lives and the pacing is.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import queue
+import signal
+
+import numpy as np
+
+from twin.recorder import Sink
+from twin.recording import RecordingOptions
+
+_POLL_S = 0.5
+"""How often an idle writer checks that the simulation's process is still there [s]."""
+
+
+def _writer(setup, options: RecordingOptions, controller_signals, params_text: str,
+            tasks: multiprocessing.Queue, replies: multiprocessing.Queue) -> None:
+    """The writer process: build the recorders, then serve the loop's calls until ``close``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    errors: list[str] = []
+    try:
+        _serve(setup, options, controller_signals, params_text, tasks, errors)
+    except BaseException as exc:        # a bug: say so rather than leave the simulation waiting
+        errors.append(f"recording: the writer process failed: {type(exc).__name__}: {exc}")
+    replies.put(errors)
+    replies.close()
+    replies.join_thread()
+    os._exit(0)       # the files are finished; skip the exit handlers inherited from the simulation's process
+
+
+def _serve(setup, options: RecordingOptions, controller_signals, params_text: str, tasks: multiprocessing.Queue,
+           errors: list[str]) -> None:
+    parent = os.getppid()
+    try:
+        import foxglove
+
+        # A failed MCAP file makes the SDK print an error for every message logged after it; the
+        # writer reports the failure itself, once, when the file is closed.
+        foxglove.set_log_level("CRITICAL")
+
+        from twin.observe import Recorders  # Rerun and Foxglove: imported here only
+
+        recorders = Recorders(setup, options, controller_signals, params_text)
+        sinks = list(recorders.sinks)
+    except Exception as exc:                   # e.g. a recording that cannot start
+        errors.append(f"recording: cannot start the recorders: {' '.join(str(exc).split())}")
+        recorders, sinks = None, []
+    status = "interrupted"
+    failed: list[Sink] = []     # kept until the process ends: a failed writer's destructor would log again
+    while True:
+        try:
+            kind, *args = tasks.get(timeout=_POLL_S)
+        except queue.Empty:
+            if os.getppid() != parent:          # the simulation's process is gone
+                break
+            continue
+        if kind == "close":
+            status = args[0]
+            break
+        for sink in list(sinks):
+            try:
+                getattr(sink, kind)(*args)
+            except WRITE_ERRORS as exc:
+                errors.append(f"recording {_name(sink)}: {_reason(exc)}; the recording stops there")
+                sinks.remove(sink)
+                failed.append(sink)     # not closed: its file cannot be finished, and closing would fail again
+    for sink in sinks:
+        try:
+            sink.close(status)
+        except WRITE_ERRORS as exc:
+            errors.append(f"recording {_name(sink)}: {_reason(exc)} while finishing the file")
+            failed.append(sink)
+    if recorders is not None:
+        recorders.close()
+
+
+WRITE_ERRORS = (OSError, RuntimeError)
+"""What a recorder raises when its file cannot be written (the Foxglove SDK raises RuntimeError)."""
+
+
+def _name(sink: Sink) -> str:
+    return str(getattr(sink, "path", None) or type(sink).__name__)
+
+
+def _reason(exc: BaseException) -> str:
+    return " ".join(str(getattr(exc, "strerror", None) or exc).split()) or type(exc).__name__
+
+
+class RecorderProcess(Sink):
+    """The file recorders of a run, in a writer process (see the module docstring).
+
+    Offers what twin.observe.Recorders offers the CLI: ``sinks``, ``block_steps``, ``viewer_url``
+    and ``close()``; ``errors`` lists what failed once the run has ended.
+
+    Args: as twin.observe.Recorders (the setup, the options, the controller's signal names and
+        the parameter file's text); the options must not ask for live viewing.
+    """
+
+    viewer_url = None
+    block_steps = 5000
+
+    def __init__(self, setup, options: RecordingOptions, controller_signals, params_text: str = ""):
+        if options.live:
+            raise ValueError("live viewing runs in the simulation's process (twin.observe.Recorders)")
+        context = multiprocessing.get_context("fork")
+        self._tasks, self._replies = context.Queue(), context.Queue()
+        self._process = context.Process(target=_writer, daemon=False,
+                                        args=(setup, options, tuple(controller_signals), params_text,
+                                              self._tasks, self._replies))
+        self._process.start()
+        self.sinks = [self]
+        self.errors: list[str] = []
+        self._closed = False
+
+    def open(self, columns, info) -> None:
+        super().open(columns, info)
+        self._tasks.put(("open", tuple(columns), info))
+
+    def write(self, block: np.ndarray) -> None:
+        self._tasks.put(("write", block.copy()))      # the loop reuses its block; the queue pickles later
+
+    def write_snapshots(self, times_s: np.ndarray, qpos: np.ndarray) -> None:
+        self._tasks.put(("write_snapshots", times_s, qpos))
+
+    def close(self, status: str = "interrupted") -> None:
+        """Send the status and wait until the writer has finished every file (again: nothing)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._tasks.put(("close", status))
+        while True:
+            try:
+                self.errors = self._replies.get(timeout=_POLL_S)
+                break
+            except queue.Empty:
+                if not self._process.is_alive():
+                    self.errors = [f"recording: the writer process ended (exit status {self._process.exitcode}) "
+                                   "before finishing the recordings"]
+                    break
+        self._tasks.cancel_join_thread()   # what the writer did not read is not needed: never wait on it at exit
+        self._process.join()

@@ -303,3 +303,12 @@ def test_a_recording_that_cannot_be_written_fails_alone(tmp_path):
     assert json.loads(metrics.read_text())["status"] == "ok"
     import rerun as rr
     assert sum(1 for _ in rr.chunk.RrdReader(str(rrd)).stream()) > 10
+
+
+def test_an_unknown_gl_backend_is_one_line_and_exit_2():
+    env = {**os.environ, "MUJOCO_GL": "bogus"}
+    proc = subprocess.run([sys.executable, "-m", "twin.run", "--duration", "0.01"], capture_output=True, text=True,
+                          cwd=REPO, env=env, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "twin: error: invalid value for environment variable MUJOCO_GL: bogus (unset it, or use egl, osmesa or glfw)"]

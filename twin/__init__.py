@@ -1,5 +1,15 @@
 """The feed-drive digital twin: MuJoCo plant, sensing, drive, closed loop, recording, CLI."""
 
+import sys
+
 from twin.gl import choose_backend
 
 choose_backend()   # before anything imports mujoco
+
+try:
+    import mujoco  # noqa: F401 - reads MUJOCO_GL now
+except RuntimeError as exc:    # MuJoCo refuses an unknown MUJOCO_GL at import: say so in one line
+    if "MUJOCO_GL" not in str(exc):
+        raise
+    sys.stderr.write(f"twin: error: {exc} (unset it, or use egl, osmesa or glfw)\n")
+    raise SystemExit(2) from None

@@ -95,7 +95,8 @@ def add_condition_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=positive("seconds"), default=None, metavar="S",
                    help="simulated time in s (default: the trajectory's; past its end the reference holds)")
     p.add_argument("--disturbance", type=forces, default=None, metavar="N[,N]",
-                   help="external disturbance d per axis in N, eq. (3) sign (default: the scenario's)")
+                   help="external disturbance d per axis in N, eq. (3) sign; a negative first value needs '=' "
+                        "(--disturbance=-10,5) (default: the scenario's)")
     p.add_argument("--preset", default=None, metavar="NAME",
                    help="gain table of the sliding-mode controllers: sim (Table 2), experiment (Table 3) "
                         "(default: the scenario's)")

@@ -9,7 +9,7 @@ from control.base import Controller
 from control.cascade import CascadeAxis, CascadeGains
 from control.ops import SCALAR, ScalarOps
 from control.params import ControlParams
-from control.smc import SlidingModeAxis
+from control.smc import SlidingModeAxis, gains_used
 
 
 def _cascade(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
@@ -41,6 +41,14 @@ CONTROLLERS: dict[str, Builder] = {
     "cascade": _cascade,
 }
 """Controller name -> builder(name, params, period_s, force_limits_N, preset, ops)."""
+
+def gains_of(name: str) -> frozenset[str]:
+    """The Table 2/3 gains (params.toml keys) controller ``name`` uses (none for the cascade)."""
+    builder = CONTROLLERS[name]
+    if not isinstance(builder, partial):
+        return frozenset()
+    return gains_used(builder.keywords["compensated"], builder.keywords.get("raised_lambda", False))
+
 
 PAPER_CONTROLLERS = ("asmc", "asmcig", "smcu", "asmcu")
 """The controllers the paper compares (section V)."""

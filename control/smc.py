@@ -102,6 +102,13 @@ class Readings:
     switching_factor: float = field(default=3.0, metadata={"choices": SWITCHING_FACTORS})
 
 
+def gains_used(compensated: bool, raised_lambda: bool) -> frozenset[str]:
+    """The Table 2/3 gains (params.toml keys) a variant of the law reads: k (fixed, or k_hat's start),
+    gamma, beta, lambda or lambda_ig, and the compensator's alpha, rho, delta."""
+    used = {"k", "gamma", "beta", "lambda_ig" if raised_lambda else "lambda"}
+    return frozenset(used | ({"alpha", "rho", "delta"} if compensated else set()))
+
+
 def control_law(nominal: NominalAxis, a_r, e, e_dot, s_bar, slope, b_gain, k_hat, x_dot, ops=SCALAR):
     """Eq. (12): the sliding-mode force u_bar [N] and its nominal acceleration part a_c [m/s^2].
 

@@ -158,10 +158,9 @@ def soak(duration_s: float, tmp: Path) -> dict:
     wall = time.perf_counter() - start
     if proc.returncode != 0:
         raise SystemExit(f"bench: soak run failed: {proc.stderr.read().strip()}")
-    rss = [m for _, m in samples if m > 0.0]
-    quarter = max(1, len(rss) // 4)
-    return {"duration_s": duration_s, "wall_s": wall, "peak_rss_MB": max(rss),
-            "rss_MB_by_quarter": [max(rss[i:i + quarter]) for i in range(0, len(rss), quarter)][:4],
+    rss = [m for _, m in samples if m > 1.0]        # a sample taken before the interpreter was up reads ~0
+    return {"duration_s": duration_s, "wall_s": wall, "peak_rss_MB": max(rss, default=0.0),
+            "rss_MB_by_quarter": [float(part.max()) for part in np.array_split(np.array(rss), 4) if part.size],
             "files_MB": {f.name: f.stat().st_size / 1e6 for f in (tmp / "soak.rrd", tmp / "soak.mcap")}}
 
 
@@ -186,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
             loop[c], bare[c] = min(loop[c], loop_s), min(bare[c], bare_s)
             rss[c] = _peak_rss_MB()
     rows = [[c, f"{bare[c] / periods * 1e6:.2f}", f"{loop[c] / periods * 1e6:.2f}", f"{loop[c] / bare[c]:.2f}",
-             f"{args.duration / loop[c]:.1f}", f"{rss[c]:.0f}"] for c in CONTROLLERS]
+             f"{args.duration / loop[c]:.1f}"] for c in CONTROLLERS]
     parts = {c: period_parts_us(c) for c in ("asmcu", "cascade")}
     part_names = list(parts["asmcu"])
     part_rows = [[name, *(f"{parts[c][name]:.2f}" for c in parts)] for name in part_names]
@@ -212,11 +211,13 @@ def main(argv: list[str] | None = None) -> int:
     }
     lines = [
         "# Performance", "",
-        provenance("python scripts/bench.py") + f" Machine: {_cpu_name()}, {os.cpu_count()} cores.", "",
+        provenance(" ".join(["python scripts/bench.py", *(sys.argv[1:] if argv is None else argv)]))
+        + f" Machine: {_cpu_name()}, {os.cpu_count()} cores.", "",
         f"## Single runs: {args.duration:g} s simulated ({periods} control periods of {nsub} physics steps), "
         f"best of {args.repeat}", "",
         *markdown_table(["controller", "bare physics [us/period]", "closed loop [us/period]", "ratio",
-                         "real-time factor", "process peak RSS [MB]"], rows), "",
+                         "real-time factor"], rows), "",
+        f"Peak resident memory of this process after all the single runs: {max(rss.values()):.0f} MB.", "",
         "## Where a period's time goes (us, each part timed alone)", "",
         *markdown_table(["part", *parts], part_rows), "",
         *explain_gap(result), "",
@@ -225,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
                         batch_rows), "",
     ]
     if long_run is not None:
-        lines += [f"## Memory of a long run: {args.soak:g} s simulated with --rrd, --mcap and renders", "",
+        lines += [f"## Memory of a {args.soak:g} s run with --rrd, --mcap and renders (target: under 500 MB)", "",
                   *markdown_table(["peak RSS [MB]", "RSS per quarter of the run [MB]", "wall time [s]",
                                    "files [MB]"],
                                   [[f"{long_run['peak_rss_MB']:.0f}",
@@ -251,7 +252,8 @@ def explain_gap(result: dict) -> list[str]:
     best = batch["batch_periods_per_s"][threads] / batch["single_periods_per_s"]
     closed_to_bare = batch["bare_batch_periods_per_s"][threads] / batch["batch_periods_per_s"][threads]
     return [
-        f"Target 1.3x: met by {', '.join(met) if met else 'no controller'}; the ratios are "
+        "Target (issue 7): a closed loop costs at most 1.3x the bare physics of the same run. "
+        f"Met by {', '.join(met) if met else 'no controller'}; the ratios are "
         f"{min(ratio.values()):.2f} ({min(ratio, key=ratio.get)}) to {max(ratio.values()):.2f} "
         f"({max(ratio, key=ratio.get)}). Of ASMCU's period, the physics is {physics:.1f} us and the Python around "
         f"it {python:.1f} us: the control law {parts['controller']:.1f} us (two axes; eqs. 4-22 as small "

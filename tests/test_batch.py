@@ -14,7 +14,7 @@ VARIATIONS = [
     (("mass", 0.9),),
     (("mass", 1.1), ("friction", 1.3)),
     (("damping", 0.7), ("disturbance_N", 10.0)),
-    (("gain.k", 2.0), ("gain.lambda", 0.5)),
+    (("gain.k", 2.0), ("gain.gamma", 0.5)),
 ]
 
 

@@ -312,3 +312,15 @@ def test_an_unknown_gl_backend_is_one_line_and_exit_2():
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "twin: error: invalid value for environment variable MUJOCO_GL: bogus (unset it, or use egl, osmesa or glfw)"]
+
+
+def test_a_rerun_file_that_cannot_start_leaves_the_mcap_recording(tmp_path):
+    mcap_path = tmp_path / "run.mcap"
+    proc = run_cli("--duration", "0.3", "--no-render", "--rrd", "/dev/full", "--mcap", str(mcap_path))
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "recording /dev/full: cannot start" in lines[0]
+    assert "the other recording goes on" in lines[0]
+    from mcap.reader import make_reader
+    with mcap_path.open("rb") as fh:
+        assert sum(1 for _ in make_reader(fh).iter_messages()) == 2 * 1500 + 1500   # /x1, /x2 and /xy per period

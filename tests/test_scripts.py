@@ -74,6 +74,6 @@ def test_bench_script(tmp_path):
     _script("bench.py", "--duration", "0.05", "--repeat", "1", "--variants", "4", "--singles", "1",
             "--batch-duration", "0.05", "--soak", "0.2", "--out", str(out))
     text = out.read_text()
-    for needle in ("| asmcu |", "| cascade |", "Target 1.3x", "run_batch, 4 variants", "Memory of a long run",
+    for needle in ("| asmcu |", "| cascade |", "Target (issue 7)", "run_batch, 4 variants", "Memory of a 0.2 s run",
                    '"peak_rss_MB"'):
         assert needle in text

@@ -59,9 +59,12 @@ def test_a_monte_carlo_sweep_is_reproducible_from_its_seed(tmp_path):
     (["--vary", "mass=1", "--threads", "-1"], "--threads"),
     (["--vary", "mass=1", "--batch-size", "0"], "--batch-size"),
     (["--vary", "mass=1", "--model", "/nonexistent.xml"], "nonexistent"),
-    (["--vary", "friction=1000"], "needs"),       # beyond the drive's force: refused before running
+    (["--vary", "friction=1,1000"], "variant 1 (friction=1000): nominal: axis x1 needs"),   # refused before running
+    (["--vary", "gain.alpha=2", "--controller", "asmc"], "asmc does not use gain.alpha"),
+    (["--vary", "mass=1", "--plot", "OUT"], "--out and --plot name the same file"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, needle):
+    args = [str(tmp_path / "s.csv") if a == "OUT" else a for a in args]
     proc = _sweep(*args, "--duration", "0.1", "--out", str(tmp_path / "s.csv"))
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()

@@ -29,7 +29,7 @@ import numpy as np
 
 from control.ops import ARRAY
 from twin.drive import Drive
-from twin.errors import ParameterError
+from twin.errors import ParameterError, TwinError
 from twin.loop import (
     SATURATION_LIMIT_S,
     RunResult,
@@ -119,8 +119,9 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
               progress: Callable[[int], None] | None = None) -> list[tuple[RunResult, dict]]:
     """Simulate the variants ``configs`` together; return each one's result and metrics report.
 
-    Every variant is prepared and checked before anything runs; they are then simulated
-    ``batch_size`` at a time (one mujoco.batch.Batch each, which bounds the memory).
+    Every variant is checked before anything runs; they are then prepared and simulated
+    ``batch_size`` at a time (one mujoco.batch.Batch each), so memory grows with the batch size,
+    not with the number of variants.
 
     Args:
         configs: configurations differing only in ``variation``.
@@ -137,10 +138,11 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
         return []
     config = _shared(configs)
     base = prepare(config)
-    setups = [vary(base, c.variation) for c in configs]
+    for index, c in enumerate(configs):     # all checked first, then let go: memory is one chunk's
+        _checked_variant(base, c.variation, index)
     out: list[tuple[RunResult, dict]] = []
-    for start in range(0, len(setups), batch_size):
-        chunk = setups[start:start + batch_size]
+    for start in range(0, len(configs), batch_size):
+        chunk = [vary(base, c.variation) for c in configs[start:start + batch_size]]
         shared = prepare(config, ARRAY)    # the sensor and drive on arrays, freshly seeded as each variant's
         results = _run_chunk(shared, chunk, nthread, block_steps)
         out += results
@@ -149,6 +151,15 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
         if any(r.status == "interrupted" for r, _ in results):
             break
     return out
+
+
+def _checked_variant(base: Setup, variation: Sequence[tuple[str, float]], index: int) -> None:
+    """Raise the variant's own error, naming it, if ``variation`` cannot run."""
+    try:
+        vary(base, variation)
+    except TwinError as exc:
+        where = ", ".join(f"{name}={value:.6g}" for name, value in variation)
+        raise type(exc)(f"variant {index} ({where}): {exc}") from None
 
 
 def _run_chunk(shared: Setup, setups: Sequence[Setup], nthread: int,

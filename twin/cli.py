@@ -139,7 +139,7 @@ def check_distinct_outputs(outputs: dict[str, Path | None]) -> None:
     """Refuse two output options naming one file (raises TwinError): they would overwrite each other."""
     seen: dict[str, str] = {}
     for option, path in outputs.items():
-        if path is None:
+        if path is None or (path.exists() and not path.is_file()):     # /dev/null may take several
             continue
         key = os.path.realpath(path)
         if key in seen:

@@ -20,6 +20,7 @@ import argparse
 import math
 import os
 import platform
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -31,7 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from twin import figures
-from twin.cli import EXIT_USAGE, Parser, positive
+from twin.cli import EXIT_SIGNAL, EXIT_USAGE, Parser, positive, raise_terminated
 from twin.contour import contour_error_m, radial_error_m
 from twin.errors import SimulationError, TwinError
 from twin.paper import (
@@ -138,12 +139,23 @@ def run_jobs(jobs: Sequence[Job], processes: int, progress: bool = True) -> dict
                 out[job.key] = run_job(job)
                 bar.update()
             return out
-        with ProcessPoolExecutor(max_workers=processes) as pool:
+        with ProcessPoolExecutor(max_workers=processes, initializer=_leave_signals_to_the_parent) as pool:
             futures = {pool.submit(run_job, job): job.key for job in jobs}
-            for future in as_completed(futures):
-                out[futures[future]] = future.result()
-                bar.update()
+            try:
+                for future in as_completed(futures):
+                    out[futures[future]] = future.result()
+                    bar.update()
+            except KeyboardInterrupt:       # Ctrl-C or SIGTERM: drop what has not started, let the rest finish
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
     return out
+
+
+def _leave_signals_to_the_parent() -> None:
+    """Workers ignore Ctrl-C and SIGTERM (a terminal sends them to the whole process group): the
+    parent stops the pool, and a run is never cut off inside a worker."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def build_jobs(duration_s: float | None, seeds: int) -> list[Job]:
@@ -173,12 +185,15 @@ def change(num: Sequence[dict], den: Sequence[dict], getter: Callable[[dict], fl
 
 
 def verdict(paper: float, twin: float) -> str:
-    """Whether the twin's relative change reproduces the paper's: the same direction and at least half the size."""
+    """Whether the twin's relative change reproduces the paper's: the same direction and a size within a
+    factor of two of the paper's; the same direction otherwise is "partly"."""
     if paper * twin <= 0.0:
         return "**no** (opposite direction)" if twin * paper < 0.0 else "**no** (no change)"
     if abs(twin) < 0.5 * abs(paper):
         return "partly (same direction, less than half the size)"
-    return "yes" + (" (more than twice the size)" if abs(twin) > 2.0 * abs(paper) else "")
+    if abs(twin) > 2.0 * abs(paper):
+        return "partly (same direction, more than twice the size)"
+    return "yes"
 
 
 def _paper_sum(table: dict, name: str, short: str) -> float:
@@ -404,7 +419,8 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "raised to 2000 for a similar tracking performance). The paper's 33.33 % is the change of the sum "
         "of both axes' average errors in Table 5 (0.012 mm to 0.008 mm), its 64 % that of the maxima; the "
         "twin's figures are measured the same way, over the means of the trials. A claim counts as "
-        "reproduced when the twin's change goes the same way and is at least half the paper's size. The "
+        "reproduced when the twin's change goes the same way and is within a factor of two of the paper's "
+        "size (half to twice); the same way but outside that is \"partly\". The "
         "rows below the first three are the comparisons the paper makes in sections V and VI.",
         "",
         *claims_table(r),
@@ -413,11 +429,15 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "break away from static friction (in the experiment ASMC's maxima occur at t = "
         f"{per_axis(lambda a: spread([tr['axes'][a]['max_abs_error_time_s'] for tr in t['asmc']]), 's')} s, "
         f"ASMCU's at {per_axis(lambda a: spread([tr['axes'][a]['max_abs_error_time_s'] for tr in t['asmcu']]), 's')}"
-        " s, x1 and x2, mean [min, max] over the trials; x2 starts at 0.2 s), and that transient changes "
-        "little between the controllers, so the maximum-error claim is only partly reproduced. The energy "
-        "claim's premise, similar tracking, holds "
-        f"for the average error (ASMCU's is {trial_mean('asmcu', mean_sum) / trial_mean('asmcig', mean_sum):.2f} "
-        "of ASMCIG's) but not for the maximum; and the twin's ASMCIG costs far more extra energy than the "
+        " s, x1 and x2, mean [min, max] over the trials; x2 starts at 0.2 s). ASMCU's compensator acts on "
+        "the tracking that follows, not on that transient, so its maxima stay close to ASMC's "
+        f"({trial_mean('asmcu', max_sum) / trial_mean('asmc', max_sum):.2f} of them, both axes summed; "
+        f"ASMCIG's raised lambda reaches {trial_mean('asmcig', max_sum) / trial_mean('asmc', max_sum):.2f}), "
+        "and the maximum-error claim is only partly reproduced. The energy claim's premise, similar "
+        "tracking, does not hold in the twin: ASMCU's average error is "
+        f"{trial_mean('asmcu', mean_sum) / trial_mean('asmcig', mean_sum):.2f} of ASMCIG's and its maximum "
+        f"{trial_mean('asmcu', max_sum) / trial_mean('asmcig', max_sum):.2f} of it; and the twin's ASMCIG "
+        "costs far more extra energy than the "
         "paper's, with a std(u) raised as much as the paper's (Figs. 13, 15). In simulation ASMCU's mean and "
         f"maximum errors are {mean_sum(sim['asmcu']) / mean_sum(sim['smcu']):.2f} and "
         f"{max_sum(sim['asmcu']) / max_sum(sim['smcu']):.2f} of SMCU's (both axes summed), where the paper has "
@@ -604,6 +624,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous_term = signal.signal(signal.SIGTERM, raise_terminated)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return _reproduce(parser, args, argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
+
+
+def _reproduce(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None) -> int:
     start = time.perf_counter()
     command = " ".join(["python -m twin.reproduce", *(sys.argv[1:] if argv is None else argv)])
     try:
@@ -623,9 +652,10 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"{parser.prog}: error: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"{parser.prog}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        name = getattr(exc, "signal_name", "SIGINT")
+        print(f"{parser.prog}: interrupted by {name}; nothing written", file=sys.stderr)
+        return EXIT_SIGNAL[name]
     return 0
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from control import DEFAULT_PARAMS_FILE, Controller, ControlParams, make_controller
 from control.ops import SCALAR, ScalarOps
+from control.registry import gains_of
 from control.smc import SMCGains
 from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
@@ -155,9 +156,14 @@ def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
         apply_plant_factors(plant.model, plant_factors)
         plant.model_changed()
     if any(k.startswith(GAIN_PREFIX) for k in values):
-        if setup.config.controller == "cascade":
+        used = gains_of(setup.config.controller)
+        if not used:
             raise ParameterError("gain variations scale the sliding-mode controllers' Table 2/3 gains; "
-                                 "the cascade has none")
+                                 f"the {setup.config.controller} has none")
+        unused = [k for k in values if k.startswith(GAIN_PREFIX) and k[len(GAIN_PREFIX):] not in used]
+        if unused:
+            raise ParameterError(f"{setup.config.controller} does not use {', '.join(unused)} (it uses "
+                                 f"{', '.join(GAIN_PREFIX + g for g in sorted(used))})")
         params = dataclasses.replace(params, presets={**params.presets, setup.preset: {
             axis: scale_gains(gains, values) for axis, gains in params.presets[setup.preset].items()}})
     if DISTURBANCE in values:

@@ -6,7 +6,8 @@ more controllers, stepping the variants together (twin.batch: MuJoCo's batch on 
 controllers on arrays). Plant factors scale the MJCF's values (mass, friction, damping); ``gain.*``
 factors scale the sliding-mode gains; ``disturbance_N`` sets the disturbance. Writes a CSV of the
 metrics per controller and variant (SI units) and a plot of one metric over the variations (a
-heat map for a two-factor grid). Every user error ends with one line on stderr and exit status 2.
+heat map for a two-factor grid). Every user error ends with one line on stderr and exit status 2;
+an output that fails after the sweep, with exit status 1.
 """
 
 from __future__ import annotations
@@ -27,10 +28,12 @@ from control import CONTROLLERS
 from control.smc import SMCGains
 from twin.batch import run_batch
 from twin.cli import (
+    EXIT_RUN_FAILED,
     EXIT_SIGNAL,
     EXIT_USAGE,
     Parser,
     add_condition_arguments,
+    check_distinct_outputs,
     check_output_path,
     condition_fields,
     raise_terminated,
@@ -247,7 +250,9 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, signal.default_int_handler)
     results: dict[str, list[tuple[tuple, dict]]] = {}
     interrupted = None
+    failed: list[str] = []
     try:
+        check_distinct_outputs({"--out": args.out, "--plot": plot})
         for path in (args.out, plot):
             check_output_path(path)
         chosen = variations(args.vary, args.samples, args.seed)
@@ -265,11 +270,12 @@ def main(argv: list[str] | None = None) -> int:
                 interrupted = stopped[0]
                 break
         rows = [(c, i, v, report) for c, runs in results.items() for i, (v, report) in enumerate(runs)]
-        try:
-            write_atomic(args.out, csv_text(names, rows))
-            write_atomic(plot, plot_png(names, grid, results, args.metric))
-        except OSError as exc:
-            raise TwinError(f"cannot write the results ({exc.strerror or exc})") from None
+        for path, content in ((args.out, lambda: csv_text(names, rows)),
+                              (plot, lambda: plot_png(names, grid, results, args.metric))):
+            try:
+                write_atomic(path, content())
+            except OSError as exc:      # checked before the sweep: the sweep stands, its output failed
+                failed.append(f"{path}: cannot write ({exc.strerror or exc})")
     except TwinError as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -280,6 +286,10 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous_term)
     print(summary(args.metric, results))
+    for error in failed:
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
+    if failed:
+        return EXIT_RUN_FAILED
     print(f"wrote {args.out} and {plot}")
     if interrupted is not None:
         print(f"{parser.prog}: {interrupted.message}; the results so far are written", file=sys.stderr)

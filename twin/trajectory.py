@@ -327,7 +327,7 @@ def check_feasible(trajectory: Trajectory, axes, disturbance_N: Sequence[float],
         force = np.abs(p.Je * acc[i] + p.Be * vel[i] + p.L * np.sign(vel[i]) + d)
         k = int(np.argmax(force))
         if force[k] > p.force_limit_N:
-            raise TrajectoryError(f"{trajectory.name}: axis {p.name} needs {force[k]:.0f} N at t = {t[k]:.3f} s "
+            raise TrajectoryError(f"{trajectory.name}: axis {p.name} needs {force[k]:.4g} N at t = {t[k]:.3f} s "
                                   f"(Je*a + Be*v + L*sign(v) + d), beyond the {p.force_limit_N:.0f} N "
                                   "its drive delivers")
 

@@ -19,6 +19,7 @@ process (twin.observe), where the viewer's server lives and the pacing is.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import os
 import queue
@@ -52,20 +53,14 @@ def _writer(setup, options: RecordingOptions, controller_signals, params_text: s
 def _serve(setup, options: RecordingOptions, controller_signals, params_text: str, tasks: multiprocessing.Queue,
            errors: list[str]) -> None:
     parent = os.getppid()
-    try:
-        import foxglove
+    # The writer reports what fails itself, once: no Rerun warnings ("dropping data"), and none of
+    # the Foxglove SDK's errors, which a failed MCAP file repeats for every message logged after it.
+    os.environ.setdefault("RUST_LOG", "error")
+    import foxglove
+    foxglove.set_log_level("CRITICAL")
 
-        # A failed MCAP file makes the SDK print an error for every message logged after it; the
-        # writer reports the failure itself, once, when the file is closed.
-        foxglove.set_log_level("CRITICAL")
-
-        from twin.observe import Recorders  # Rerun and Foxglove: imported here only
-
-        recorders = Recorders(setup, options, controller_signals, params_text)
-        sinks = list(recorders.sinks)
-    except Exception as exc:                   # e.g. a recording that cannot start
-        errors.append(f"recording: cannot start the recorders: {' '.join(str(exc).split())}")
-        recorders, sinks = None, []
+    recorders = _start(setup, options, controller_signals, params_text, errors)
+    sinks = list(recorders.sinks) if recorders is not None else []
     status = "interrupted"
     failed: list[Sink] = []     # kept until the process ends: a failed writer's destructor would log again
     while True:
@@ -97,6 +92,28 @@ def _serve(setup, options: RecordingOptions, controller_signals, params_text: st
 
 WRITE_ERRORS = (OSError, RuntimeError)
 """What a recorder raises when its file cannot be written (the Foxglove SDK raises RuntimeError)."""
+
+
+def _start(setup, options: RecordingOptions, controller_signals, params_text: str, errors: list[str]):
+    """The recorders (twin.observe.Recorders); if they cannot start, those of the file that still
+    can (a Rerun file on a full disk must not take the MCAP file with it), or None."""
+    from twin.observe import Recorders  # Rerun and Foxglove: imported here only
+
+    try:
+        return Recorders(setup, options, controller_signals, params_text)
+    except Exception as exc:
+        reason = _reason(exc)
+    if options.rrd and options.mcap:
+        for dropped, rest in ((options.rrd, dataclasses.replace(options, rrd=None)),
+                              (options.mcap, dataclasses.replace(options, mcap=None))):
+            try:
+                recorders = Recorders(setup, rest, controller_signals, params_text)
+            except Exception:
+                continue
+            errors.append(f"recording {dropped}: cannot start ({reason}); the other recording goes on")
+            return recorders
+    errors.append(f"recording: cannot start the recorders: {reason}")
+    return None
 
 
 def _name(sink: Sink) -> str:

@@ -23,6 +23,7 @@ Prints the tables and the JSON, and writes them to ``--out``.
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import platform
@@ -92,13 +93,12 @@ def period_parts_us(controller: str, number: int = 20000) -> dict[str, float]:
         "controller": lambda: law.update(*ref, pos, vel),
         "divergence checks": lambda: divergence_reason(pos, ref[0], u),
         "drive": lambda: drive.apply(u, plant),
-        "row + physics": lambda: block.__setitem__(1, step_and_record(
-            plant, plant.substeps, CONTROL_PERIOD_S, 0.0, *ref, pos, vel, u, current, law)),
+        "row (table state, record)": lambda: block.__setitem__(1, step_and_record(
+            frozen, plant.substeps, CONTROL_PERIOD_S, 0.0, *ref, pos, vel, u, current, law)),
     }
-    out = {name: min(timeit.repeat(f, number=number, repeat=3)) / number * 1e6 for name, f in parts.items()}
-    out["row + physics"] -= out["mj_step (physics)"]
-    out = {("row (table state, record)" if k == "row + physics" else k): v for k, v in out.items()}
-    return out
+    frozen = copy.copy(plant)               # the same plant, its step a no-op: the row's own cost
+    frozen.step = lambda nstep: None
+    return {name: min(timeit.repeat(f, number=number, repeat=3)) / number * 1e6 for name, f in parts.items()}
 
 
 def batch_throughput(controller: str, variants: int, duration_s: float, singles: int) -> dict:

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -169,3 +170,38 @@ def test_serve_on_a_busy_port_is_a_one_line_error():
         proc = run_cli("--serve", "--duration", "0.1", "--grpc-port", "9988", "--web-port", "9188")
     assert proc.returncode == 2 and "port 9988 is not free" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_the_writer_finishes_the_files_when_the_run_is_killed(tmp_path):
+    """SIGKILL of the simulation's process (nothing can be caught there): the writer process notices
+    and finishes both files, marked interrupted."""
+    rrd, mcap = tmp_path / "k.rrd", tmp_path / "k.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "twin.run", "--duration", "120", "--no-render", "--rrd", str(rrd),
+                             "--mcap", str(mcap)], cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(5.0)
+    proc.kill()
+    proc.wait(timeout=10)
+    deadline = time.monotonic() + 30.0
+    while _processes_with(str(mcap)) and time.monotonic() < deadline:     # the writer, forked from the run
+        time.sleep(0.2)
+    assert not _processes_with(str(mcap))
+    with open(mcap, "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        assert summary is not None
+        assert {m.name: m.metadata for m in reader.iter_metadata()}["status"]["status"] == "interrupted"
+        assert summary.statistics.message_count > 1000
+    assert len(_rrd_scalars(rrd)["/x1/error_m"]) > 1000
+
+
+def _processes_with(text: str) -> list[int]:
+    """The processes whose command line contains ``text``."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if text in (entry / "cmdline").read_bytes().decode(errors="replace"):
+                    found.append(int(entry.name))
+            except OSError:
+                pass
+    return found

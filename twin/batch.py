@@ -78,8 +78,7 @@ class BatchFeedDrive(FeedDrive):
         """The variants still stepped (None: all)."""
 
     def reset(self) -> None:
-        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
-        self.batch.reset(keyframe=key if key >= 0 else -1)
+        self.batch.reset(keyframe=self.home_keyframe())     # -1 (none): the model's defaults, as FeedDrive
         self.active = None
 
     # The read-outs of raw state are views of the live batch: copy them, as MjData's element

@@ -7,7 +7,9 @@ import argparse
 import json
 import math
 import os
+import signal
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
@@ -61,24 +63,24 @@ def forces(text: str) -> tuple[float, ...]:
     return values
 
 
-def port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a port number") from None
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"a port is 1 to 65535, got {value}")
-    return value
+def integer(lowest: int, highest: int | None = None, what: str = "an integer"):
+    """argparse type: an integer from ``lowest`` (to ``highest``), named ``what`` in the error."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not {what}") from None
+        if value < lowest or (highest is not None and value > highest):
+            bound = f"{lowest} to {highest}" if highest is not None else f">= {lowest}"
+            raise argparse.ArgumentTypeError(f"must be {bound}, got {value}")
+        return value
+    return parse
 
 
-def seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+port = integer(1, 65535, "a port number")
+"""argparse type of a TCP port."""
+seed = integer(0)
+"""argparse type of a seed."""
 
 
 def add_condition_arguments(p: argparse.ArgumentParser) -> None:
@@ -204,3 +206,15 @@ def write_atomic(path: Path, content: str | bytes) -> None:
 
 def raise_terminated(signum, frame):
     raise Terminated()
+
+
+def command_signals() -> Callable[[], None]:
+    """Make SIGTERM end a command as Ctrl-C does (twin.errors.Terminated) and Ctrl-C raise
+    KeyboardInterrupt; return the function that puts the SIGTERM handler back.
+
+    A shell starts background jobs with SIGINT ignored, and Python then keeps it ignored: this makes
+    `kill -INT` (and Ctrl-C) end a command wherever it was started.
+    """
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    return lambda: signal.signal(signal.SIGTERM, previous)

@@ -241,9 +241,13 @@ class FeedDrive:
         """Physics timestep [s]."""
         return float(self.model.opt.timestep)
 
+    def home_keyframe(self) -> int:
+        """Id of the model's ``home`` keyframe, or -1 if it has none (the state is then qpos0)."""
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
+
     def reset(self) -> None:
         """Go to the ``home`` keyframe if there is one, else to qpos0; clear applied forces."""
-        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
+        key = self.home_keyframe()
         if key >= 0:
             mujoco.mj_resetDataKeyframe(self.model, self.data, key)
         else:

@@ -32,7 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from twin import figures
-from twin.cli import EXIT_SIGNAL, EXIT_USAGE, Parser, positive, raise_terminated
+from twin.cli import EXIT_SIGNAL, EXIT_USAGE, Parser, command_signals, integer, positive
 from twin.contour import contour_error_m, radial_error_m
 from twin.errors import SimulationError, TwinError
 from twin.paper import (
@@ -598,22 +598,12 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
     return lines
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m twin.reproduce", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=positive("s"), default=None,
                    help="simulated seconds of every run (default: each trajectory's own; shorter for a quick check)")
-    p.add_argument("--seeds", type=_count, default=5, help="trials per controller in the experiment (default: 5)")
-    p.add_argument("--processes", type=_count, default=os.cpu_count() or 1,
+    p.add_argument("--seeds", type=integer(1), default=5, help="trials per controller in the experiment (default: 5)")
+    p.add_argument("--processes", type=integer(1), default=os.cpu_count() or 1,
                    help="worker processes (default: one per core)")
     p.add_argument("--out", type=Path, default=DOCS, metavar="DIR",
                    help="where results.md and figures/ go (default: docs/)")
@@ -624,12 +614,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    previous_term = signal.signal(signal.SIGTERM, raise_terminated)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    restore_signals = command_signals()
     try:
         return _reproduce(parser, args, argv)
     finally:
-        signal.signal(signal.SIGTERM, previous_term)
+        restore_signals()
 
 
 def _reproduce(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None) -> int:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import signal
 import socket
 import sys
 import time
@@ -27,10 +26,10 @@ from twin.cli import (
     add_condition_arguments,
     check_distinct_outputs,
     check_output_path,
+    command_signals,
     condition_fields,
     port,
     positive,
-    raise_terminated,
     write_json_atomic,
 )
 from twin.errors import TwinError
@@ -143,10 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     options = RecordingOptions(rrd=args.rrd, mcap=args.mcap, serve=args.serve, connect=args.connect,
                                spawn=args.spawn, realtime=args.realtime, render=not args.no_render,
                                frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port)
-    previous_term = signal.signal(signal.SIGTERM, raise_terminated)
-    # A shell starts background jobs with SIGINT ignored, and Python then keeps it ignored: make
-    # `kill -INT` (and Ctrl-C) end a run or a --serve session wherever it was started.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    restore_signals = command_signals()
     try:
         check_distinct_outputs({"--metrics-json": args.metrics_json, "--rrd": args.rrd, "--mcap": args.mcap})
         for path in (args.metrics_json, args.rrd, args.mcap):
@@ -186,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{parser.prog}: interrupted by {getattr(exc, 'signal_name', 'SIGINT')} before the run", file=sys.stderr)
         return EXIT_SIGNAL[getattr(exc, "signal_name", "SIGINT")]
     finally:
-        signal.signal(signal.SIGTERM, previous_term)
+        restore_signals()
     print(summary(report))
     for error in output_errors:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)

@@ -17,7 +17,6 @@ import csv
 import io
 import itertools
 import math
-import signal
 import sys
 import time
 from pathlib import Path
@@ -35,8 +34,9 @@ from twin.cli import (
     add_condition_arguments,
     check_distinct_outputs,
     check_output_path,
+    command_signals,
     condition_fields,
-    raise_terminated,
+    integer,
     write_atomic,
 )
 from twin.errors import ParameterError, TwinError
@@ -95,9 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", nargs="+", choices=list(CONTROLLERS), default=["asmcu"],
                    help="control laws to sweep (default: asmcu)")
     add_condition_arguments(p)
-    p.add_argument("--threads", type=int, default=0, metavar="N",
+    p.add_argument("--threads", type=integer(0), default=0, metavar="N",
                    help="threads stepping the physics (default: 0, all cores)")
-    p.add_argument("--batch-size", type=int, default=256, metavar="N",
+    p.add_argument("--batch-size", type=integer(1), default=256, metavar="N",
                    help="most variants simulated at once (default: %(default)s)")
     p.add_argument("--out", type=Path, default=Path("sweep.csv"), metavar="FILE.csv",
                    help="metrics per controller and variant (default: %(default)s)")
@@ -239,15 +239,10 @@ def summary(metric: str, results: dict[str, list[tuple[tuple, dict]]]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.threads < 0:
-        parser.error(f"--threads must be >= 0, got {args.threads}")
-    if args.batch_size < 1:
-        parser.error(f"--batch-size must be >= 1, got {args.batch_size}")
     plot = args.plot or args.out.with_suffix(".png")
     names = [name for name, _ in args.vary]
     grid = args.samples is None
-    previous_term = signal.signal(signal.SIGTERM, raise_terminated)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    restore_signals = command_signals()
     results: dict[str, list[tuple[tuple, dict]]] = {}
     interrupted = None
     failed: list[str] = []
@@ -284,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return EXIT_SIGNAL[getattr(exc, "signal_name", "SIGINT")]
     finally:
-        signal.signal(signal.SIGTERM, previous_term)
+        restore_signals()
     print(summary(args.metric, results))
     for error in failed:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)

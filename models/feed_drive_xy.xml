@@ -37,12 +37,20 @@
   Drive current limit (ctrlrange): +-10 A on both axes, the peak current of a 400 W / 750 W
   class servo amplifier (about three times rated): peak force Kmu*10 A = 1248 N and 2002 N.
 
-  Numerics: timestep 0.1 ms = half the 0.2 ms control period (the controller holds its command
-  for two physics steps). implicitfast integrates the joint damping implicitly at no extra cost.
-  The screw equality uses solref 0.2 ms (= 2 timesteps, the smallest the integrator accepts)
-  and solimp 0.9999, which keeps |x - p/(2*pi)*theta| below 1 nm at 200 mm/s; the default
-  solref (20 ms) would let the coupling slip by hundreds of um. solreffriction and
-  solimpfriction on the joints make frictionloss stick below breakaway instead of creeping.
+  Numerics: timestep 50 us = a quarter of the 0.2 ms control period (the controller holds its
+  command for four physics steps). At 100 us the time-stepping error of the stick-slip phases
+  alone moved ASMCU's mean error on x2 by 28 % from the exact solution of eq. (3); at 50 us it
+  is within 9 % (docs/model.md, "Exact stick"). implicitfast integrates the joint damping
+  implicitly at no extra cost. The screw equality uses solref 0.2 ms and solimp 0.9999, which
+  keeps |x - p/(2*pi)*theta| below 1 nm at 200 mm/s; the default solref (20 ms) would let the
+  coupling slip by hundreds of um.
+  Exact Coulomb stick: MuJoCo's frictionloss is a soft constraint that creeps at rest (nm/s),
+  which eq. (12)'s L*sign(xd) turns into +-L kicks. noslip_iterations="5" (MuJoCo's NoSlip
+  post-solver) makes the friction rows hard: a held axis stays put to 0.0 nm. The twin lumps
+  each rigid axis's frictionloss on its rotor joint when it loads the model (the same L; two
+  friction rows on one rigid body would be statically indeterminate) and reads velocities
+  below 1 pm/s, NoSlip's round-off, as 0. solreffriction and solimpfriction stiffen the main
+  solve's friction as well.
   Gravity is along -z, normal to both slides, so it does no work on the axes.
 
   To study a plant change, edit a mass, damping, frictionloss or gear here and rerun
@@ -51,7 +59,7 @@
 -->
 <mujoco model="feed_drive_xy">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.0001" integrator="implicitfast">
+  <option timestep="0.00005" integrator="implicitfast" noslip_iterations="5">
     <flag contact="disable"/>
   </option>
 

@@ -6,7 +6,7 @@
 -->
 <mujoco model="feed_drive_xy_je-10_be-10">
   <compiler angle="radian" autolimits="true" />
-  <option timestep="0.0001" integrator="implicitfast">
+  <option timestep="0.00005" integrator="implicitfast" noslip_iterations="5">
     <flag contact="disable" />
   </option>
 

@@ -51,7 +51,7 @@ def _set_tendon_coef(tendon, joint, coef):
     (_rename_joint("x1", "x_axis"), "slide joint 'x1' is missing"),
     (_rename_joint("rotor2", "spindle"), "hinge joint 'rotor2' is missing"),
     (_set("joint", "x2", type="hinge"), "joint 'x2' must be a slide joint, it is a hinge joint"),
-    (_remove("equality"), "tendon equality 'screw1' is missing"),
+    (_remove("equality"), r"needs a tendon equality 'screw1' \(a rigid screw\) or a positive stiffness"),
     (_set_tendon_coef("screw1", "rotor1", "0"), "tendon 'screw1' gives a lead of 0 m"),
     (_set_tendon_coef("screw2", "rotor2", "0.0015915494309189536"), "tendon 'screw2' gives a lead"),
     (_remove("motor", "motor2"), "actuator 'motor2' is missing"),

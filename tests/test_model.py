@@ -62,12 +62,13 @@ def test_stacking_split(plant: FeedDrive):
 
 
 def test_numerics_and_collisions(plant: FeedDrive):
-    """Contacts off, implicitfast, and the 0.2 ms period is a whole number of physics steps."""
+    """Contacts off, implicitfast, NoSlip, and the 0.2 ms period is a whole number of physics steps."""
     m = plant.model
     assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
     assert np.all(m.geom_contype == 0) and np.all(m.geom_conaffinity == 0)
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    assert physics_substeps(plant.timestep_s, CONTROL_PERIOD_S) == 2
+    assert physics_substeps(plant.timestep_s, CONTROL_PERIOD_S) == 4
+    assert m.opt.noslip_iterations >= 5     # exact Coulomb stick (docs/model.md)
 
 
 @pytest.mark.parametrize("path", MODELS, ids=lambda p: p.name)

@@ -44,25 +44,30 @@ def test_screw_coupling_slips_less_than_1_nm_at_200_mm_s():
         assert slip < 1e-9
 
 
-@pytest.mark.parametrize(("fraction", "creep_m"), [(0.5, 5e-9), (0.98, 2e-8)])
-def test_coulomb_friction_sticks_below_breakaway(fraction, creep_m):
-    """A constant force below L holds the table: over 1 s it creeps a fraction of an encoder
-    count (76 nm), five orders of magnitude slower than 2 % above breakaway."""
+@pytest.mark.parametrize("fraction", [0.6, 0.999])
+def test_coulomb_friction_holds_exactly_below_breakaway(fraction):
+    """A constant force below L holds the axis as eq. (3)'s set-valued friction does: over 2 s the
+    table and the encoder move less than 1 nm and the encoder's velocity is exactly 0 throughout."""
+    plant = FeedDrive()
+    coulomb = np.array([p.L for p in plant.params])
+    plant.reset()
+    plant.set_current(fraction * coulomb / np.array([p.Kmu for p in plant.params]))
+    for _ in range(round(2.0 / plant.timestep_s) // 100):
+        plant.step(100)
+        assert plant.encoder_velocities() == [0.0, 0.0]
+    assert np.abs(plant.table_positions()).max() < 1e-9
+    assert np.abs(plant.encoder_positions()).max() < 1e-9
+
+
+@pytest.mark.parametrize("fraction", [1.001, 1.02])
+def test_coulomb_friction_breaks_away_above_it(fraction):
+    """Above L the table accelerates; its steady force balance is L + Be*v."""
     plant = FeedDrive()
     coulomb = np.array([p.L for p in plant.params])
     _, _, x, xd, _ = _open_loop(plant, lambda t: fraction * coulomb, 1.0)
-    assert np.abs(x[-1]).max() < creep_m
-    assert np.abs(xd[-1]).max() < creep_m
-
-
-def test_coulomb_friction_breaks_away_above_it():
-    """2 % above L the table accelerates; its steady force balance is L + Be*v."""
-    plant = FeedDrive()
-    coulomb = np.array([p.L for p in plant.params])
-    _, _, x, xd, _ = _open_loop(plant, lambda t: 1.02 * coulomb, 1.0)
-    assert np.all(x[-1] > 1e-4)
+    assert np.all(x[-1] > 0.0)
     be = np.array([p.Be for p in plant.params])
-    np.testing.assert_allclose(xd[-1], 0.02 * coulomb / be, rtol=0.02)   # terminal velocity
+    np.testing.assert_allclose(xd[-1], (fraction - 1.0) * coulomb / be, rtol=0.02)   # terminal velocity
 
 
 def test_disturbance_opposes_positive_drive_force():

@@ -40,7 +40,7 @@ from twin.loop import (
     step_and_record,
 )
 from twin.metrics import MetricsSink
-from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
+from twin.plant import AXES, CONTROL_PERIOD_S, REST_VELOCITY_M_S, FeedDrive, physics_substeps
 from twin.recorder import run_columns
 from twin.sensors import Encoder
 from twin.simulation import RunConfig, Setup, build_controller, describe_run, prepare, report_of, vary
@@ -91,6 +91,10 @@ class BatchFeedDrive(FeedDrive):
 
     def rotor_angles(self) -> list[np.ndarray]:
         return [a.copy() for a in super().rotor_angles()]
+
+    @staticmethod
+    def _at_rest_zero(v: np.ndarray) -> np.ndarray:
+        return np.where(np.abs(v) >= REST_VELOCITY_M_S, v, 0.0)
 
     def step(self, nstep: int) -> None:
         self.batch.step(ids=self.active, nstep=nstep)

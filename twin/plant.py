@@ -38,6 +38,13 @@ DEFAULT_MODEL = _default_model()
 CONTROL_PERIOD_S = 2e-4
 """The paper's sampling time [s]; the model's timestep must divide it."""
 
+REST_VELOCITY_M_S = 1e-12
+"""Below 1 pm/s an encoder velocity is read as exactly 0 [m/s]. At rest MuJoCo's NoSlip friction
+solver leaves round-off of 1e-20..1e-16 m/s on a held rotor, and eq. (12)'s ``L*sign(xd)`` turns
+each sign flip of it into a full +-L step (docs/model.md, "Exact stick"). Real motion is far above
+the bound: one 50 us step of 1 mN net force on the lightest axis gives 6e-10 m/s; an axis at
+1 pm/s covers 2e-16 m per control period."""
+
 
 def physics_substeps(timestep_s: float, period_s: float = CONTROL_PERIOD_S) -> int:
     """Physics steps per control period; raises ValueError unless the period is a whole number of steps."""
@@ -57,7 +64,8 @@ class AxisParams:
         lead_m: screw lead p [m/rev].
         Je: equivalent inertia [N s^2/m] = (4 pi^2 n + m p^2)/p^2, eq. (3).
         Be: equivalent viscous damping [N s/m] = (4 pi^2 h + c p^2)/p^2, eq. (3).
-        L: Coulomb friction force [N] (slide frictionloss + rotor frictionloss * 2 pi/p).
+        L: Coulomb friction force [N] (slide frictionloss + rotor frictionloss * 2 pi/p + the Coulomb
+            level of LuGre elements on the axis's joints).
         Kmu: force constant [N/A] = 2 pi kt/p, eq. (3).
         kt: motor torque constant [N m/A] (the actuator gear).
         KE: back-EMF coefficient at the table [V s/m] = 2 pi ke/p (custom numeric
@@ -119,10 +127,18 @@ class _AxisIndex:
     rotor_qpos: int
     rotor_dof: int
     actuator: int
+    ctrl: int
+    tendon: int
+    rigid: bool
     lead_m: float
     back_emf_V_s_per_rad: float
     impedance_ohm: float
     power_factor: float
+
+
+CURRENT_LOOP_DYNAMICS = {int(mujoco.mjtDyn.mjDYN_NONE), int(mujoco.mjtDyn.mjDYN_FILTER),
+                         int(mujoco.mjtDyn.mjDYN_FILTEREXACT)}
+"""Actuator dynamics a motor may have: none, or a first-order lag of the current (the current loop)."""
 
 
 def _check_axis(model: mujoco.MjModel, i: int, source: str) -> _AxisIndex:
@@ -151,18 +167,27 @@ def _check_axis(model: mujoco.MjModel, i: int, source: str) -> _AxisIndex:
         raise ModelError(f"{source}: tendon '{screw_name}' gives a lead of {lead:g} m; it must be "
                          f"x - p/(2*pi)*theta with 0 < p < inf (coef 1 on '{slide_name}', -p/(2*pi) on '{rotor_name}')")
 
-    eq = _named_id(model, mujoco.mjtObj.mjOBJ_EQUALITY, screw_name, "tendon equality", source)
-    if (model.eq_type[eq] != mujoco.mjtEq.mjEQ_TENDON or model.eq_obj1id[eq] != tendon
-            or model.eq_obj2id[eq] != -1 or not model.eq_active0[eq]):
+    # The screw is rigid (a tendon equality holds screw{i} at 0) or axially compliant (no equality:
+    # the tendon's stiffness and damping are the screw, nut and bearings between rotor and table).
+    eq = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, screw_name)
+    rigid = eq >= 0
+    if rigid and (model.eq_type[eq] != mujoco.mjtEq.mjEQ_TENDON or model.eq_obj1id[eq] != tendon
+                  or model.eq_obj2id[eq] != -1 or not model.eq_active0[eq]):
         raise ModelError(f"{source}: equality '{screw_name}' must be an active tendon equality on tendon "
                          f"'{screw_name}' alone")
+    if not rigid and not model.tendon_stiffness[tendon] > 0.0:
+        raise ModelError(f"{source}: the screw of axis {i} needs a tendon equality '{screw_name}' (a rigid screw) "
+                         f"or a positive stiffness on tendon '{screw_name}' (an axially compliant one, N/m)")
 
     act = _named_id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, motor_name, "actuator", source)
+    # A <motor> (current applied at once), or a <general> whose first-order filter is the drive's
+    # current loop (act = the current that flows, ctrl = the current commanded).
     if (model.actuator_trntype[act] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_trnid[act, 0] != rotor
-            or model.actuator_dyntype[act] != mujoco.mjtDyn.mjDYN_NONE
-            or model.actuator_gaintype[act] != mujoco.mjtGain.mjGAIN_FIXED
-            or model.actuator_biastype[act] != mujoco.mjtBias.mjBIAS_NONE):
-        raise ModelError(f"{source}: actuator '{motor_name}' must be a <motor> on joint '{rotor_name}'")
+            or int(model.actuator_dyntype[act]) not in CURRENT_LOOP_DYNAMICS
+            or model.actuator_gaintype[act] != mujoco.mjtGain.mjGAIN_FIXED or model.actuator_gainprm[act, 0] != 1.0
+            or model.actuator_biastype[act] != mujoco.mjtBias.mjBIAS_NONE or model.actuator_ctrlnum[act] != 1):
+        raise ModelError(f"{source}: actuator '{motor_name}' must be a <motor> on joint '{rotor_name}' (or a "
+                         f"<general> with gain 1 and a filter for the current loop)")
     if model.actuator_gear[act, 0] <= 0.0:
         raise ModelError(f"{source}: actuator '{motor_name}' needs a positive gear (the torque constant in N m/A)")
     lo, hi = model.actuator_ctrlrange[act]
@@ -183,8 +208,52 @@ def _check_axis(model: mujoco.MjModel, i: int, source: str) -> _AxisIndex:
         electrical[key] = value
     return _AxisIndex(slide_qpos=int(model.jnt_qposadr[slide]), slide_dof=int(model.jnt_dofadr[slide]),
                       rotor_qpos=int(model.jnt_qposadr[rotor]), rotor_dof=int(model.jnt_dofadr[rotor]),
-                      actuator=act, lead_m=lead, back_emf_V_s_per_rad=electrical["back_emf_V_s_per_rad"],
+                      actuator=act, ctrl=int(model.actuator_ctrladr[act]), tendon=tendon, rigid=rigid,
+                      lead_m=lead, back_emf_V_s_per_rad=electrical["back_emf_V_s_per_rad"],
                       impedance_ohm=electrical["impedance_ohm"], power_factor=electrical["power_factor"])
+
+
+# MuJoCo 4.0 stores a dcmotor's LuGre parameters in its compiled arrays (pinned by tests/test_machine.py):
+# dynprm[5:7] = bristle stiffness sigma0, damping sigma1; biasprm[3:6] = Coulomb, static, Stribeck velocity.
+LUGRE_BRISTLE = slice(5, 7)
+LUGRE_LEVELS = slice(3, 6)
+COGGING = slice(0, 3)
+"""biasprm[0:3] of a dcmotor: cogging amplitude [N m or N], periods per revolution, phase [rad]."""
+
+
+@dataclass(frozen=True)
+class PassiveElement:
+    """A passive ``dcmotor`` (``input="none"``) on a joint of an axis: LuGre friction and/or cogging.
+
+    Values are in the joint's units (N, m for a slide; N m, rad for a hinge), as in the MJCF.
+    """
+
+    name: str
+    axis: str
+    joint: str
+    lugre: tuple[float, float, float, float, float] | None
+    """(sigma0 stiffness, sigma1 damping, Coulomb, static, Stribeck velocity), or None."""
+    cogging: tuple[float, float, float] | None
+    """(amplitude, periods per revolution, phase), or None."""
+
+
+def passive_elements(model: mujoco.MjModel) -> list[PassiveElement]:
+    """The passive dcmotors on the axes' joints, in actuator order."""
+    joints = {mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{kind}{i + 1}"): (axis, f"{kind}{i + 1}")
+              for i, axis in enumerate(AXES) for kind in ("x", "rotor")}
+    out = []
+    for a in range(model.nactuator):
+        if (model.actuator_dyntype[a] != mujoco.mjtDyn.mjDYN_DCMOTOR or model.actuator_ctrlnum[a] != 0
+                or model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_trnid[a, 0] not in joints):
+            continue
+        axis, joint = joints[int(model.actuator_trnid[a, 0])]
+        dyn, bias = model.actuator_dynprm[a], model.actuator_biasprm[a]
+        lugre = (*dyn[LUGRE_BRISTLE], *bias[LUGRE_LEVELS]) if dyn[LUGRE_BRISTLE][0] > 0.0 else None
+        cogging = tuple(bias[COGGING]) if bias[COGGING][0] != 0.0 else None
+        out.append(PassiveElement(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a), axis, joint,
+                                  None if lugre is None else tuple(float(v) for v in lugre),
+                                  None if cogging is None else tuple(float(v) for v in cogging)))
+    return out
 
 
 def _sha256(path: Path) -> str:
@@ -211,13 +280,14 @@ class FeedDrive:
             self.substeps = physics_substeps(float(self.model.opt.timestep))
         except ValueError as exc:
             raise ModelError(f"{source}: {exc}") from None
+        self._lump_rigid_friction()
         self.data = mujoco.MjData(self.model)
         self.params = self._derive_params()
         self._rotor_qpos = [ix.rotor_qpos for ix in self._index]
         self._rotor_dof = [ix.rotor_dof for ix in self._index]
         self._slide_qpos = [ix.slide_qpos for ix in self._index]
         self._slide_dof = [ix.slide_dof for ix in self._index]
-        self._actuator = [ix.actuator for ix in self._index]
+        self._ctrl = [ix.ctrl for ix in self._index]
         self._meters_per_rad = [ix.lead_m / (2.0 * math.pi) for ix in self._index]
         self.reset()
 
@@ -232,9 +302,27 @@ class FeedDrive:
 
     def model_changed(self) -> None:
         """Re-derive the lumped parameters and the state after ``model``'s fields were edited in place."""
+        self._lump_rigid_friction()
         self.data = mujoco.MjData(self.model)
         self.params = self._derive_params()
         self.reset()
+
+    def _lump_rigid_friction(self) -> None:
+        """Put each rigid axis's Coulomb friction on its rotor joint, in the compiled model.
+
+        Through a rigid screw the slide's and the rotor's frictionloss hold one body: their split
+        is statically indeterminate, and MuJoCo's friction rows, coupled by the (slightly soft)
+        screw equality, then let the rotor break away before the axis (measured with NoSlip: at
+        65 N instead of L + d = 85 N on x2). One row per axis removes the ambiguity. The rotor
+        carries it because the encoder reads the rotor: NoSlip then holds the measured angle
+        exactly. The lumped L of eq. (3) is unchanged: the slide's frictionloss f moves to the
+        rotor as f*p/(2*pi). An axially compliant axis keeps its split: there it is physics.
+        """
+        loss = self.model.dof_frictionloss
+        for ix in self._index:
+            if ix.rigid and loss[ix.slide_dof] != 0.0:
+                loss[ix.rotor_dof] += loss[ix.slide_dof] * ix.lead_m / (2.0 * math.pi)
+                loss[ix.slide_dof] = 0.0
 
     @property
     def timestep_s(self) -> float:
@@ -275,11 +363,13 @@ class FeedDrive:
             slide = m.dof_jntid[ix.slide_dof]
             travel = tuple(m.jnt_range[slide]) if m.jnt_limited[slide] else (-math.inf, math.inf)
             kt = float(m.actuator_gear[ix.actuator, 0])
+            lugre_N = sum(abs(m.actuator_gear[m.actuator(e.name).id, 0] * w[m.jnt_dofadr[m.joint(e.joint).id]])
+                          * e.lugre[2] for e in passive_elements(m) if e.axis == name and e.lugre)
             params.append(AxisParams(
                 name=name, lead_m=ix.lead_m,
                 Je=float(w @ mass @ w),
                 Be=float(np.sum(m.dof_damping * w * w)),
-                L=float(np.sum(m.dof_frictionloss * np.abs(w))),
+                L=float(np.sum(m.dof_frictionloss * np.abs(w)) + lugre_N),
                 Kmu=kt * 2.0 * math.pi / ix.lead_m, kt=kt,
                 KE=ix.back_emf_V_s_per_rad * 2.0 * math.pi / ix.lead_m, Z=ix.impedance_ohm, Pf=ix.power_factor,
                 current_limit_A=float(min(-lo, hi)),
@@ -299,9 +389,13 @@ class FeedDrive:
         return [qpos[a] for a in self._rotor_qpos]
 
     def encoder_velocities(self) -> list[float]:
-        """Rotor angular velocity * p/(2*pi) [m/s], per axis."""
+        """Rotor angular velocity * p/(2*pi) [m/s], per axis; exactly 0 below REST_VELOCITY_M_S."""
         qvel = self.data.qvel
-        return [qvel[a] * k for a, k in zip(self._rotor_dof, self._meters_per_rad)]
+        return [self._at_rest_zero(qvel[a] * k) for a, k in zip(self._rotor_dof, self._meters_per_rad)]
+
+    @staticmethod
+    def _at_rest_zero(v: float) -> float:
+        return v if abs(v) >= REST_VELOCITY_M_S else 0.0
 
     def table_positions(self) -> list[float]:
         """True carriage (slide joint) positions [m], per axis."""
@@ -322,7 +416,7 @@ class FeedDrive:
     def set_current(self, currents_A) -> None:
         """Set the armature currents [A] (the motors' ctrl), held until changed."""
         ctrl = self.data.ctrl
-        for a, i in zip(self._actuator, currents_A):
+        for a, i in zip(self._ctrl, currents_A):
             ctrl[a] = i
 
     def set_disturbance(self, disturbance_N) -> None:

@@ -324,6 +324,40 @@ class FeedDrive:
                 loss[ix.rotor_dof] += loss[ix.slide_dof] * ix.lead_m / (2.0 * math.pi)
                 loss[ix.slide_dof] = 0.0
 
+    def elements(self) -> list[tuple[str, str, str]]:
+        """What the model adds to eq. (3), as (axis, element, value with units) rows for ``--describe``."""
+        m, rows = self.model, []
+        for name, ix in zip(AXES, self._index):
+            if ix.rigid:
+                rows.append((name, "screw", "rigid (tendon equality); Coulomb friction lumped on the rotor"))
+            else:
+                rows.append((name, "screw", f"axially compliant: {m.tendon_stiffness[ix.tendon] * 1e-6:g} N/um, "
+                                            f"{m.tendon_damping[ix.tendon]:g} N s/m"))
+            dyn = m.actuator_dyntype[ix.actuator]
+            if dyn != mujoco.mjtDyn.mjDYN_NONE:
+                tau = float(m.actuator_dynprm[ix.actuator, 0])
+                bandwidth_hz = 1.0 / (2.0 * math.pi * tau)
+                rows.append((name, "current loop", f"first order, {tau * 1e6:.1f} us ({bandwidth_hz:.0f} Hz)"))
+            if m.actuator_delay[ix.actuator] > 0.0:
+                rows.append((name, "actuator delay", f"{m.actuator_delay[ix.actuator] * 1e3:g} ms"))
+        for e in passive_elements(m):
+            unit = ("N", "m/s", "N/m", "N s/m") if e.joint.startswith("x") else ("N m", "rad/s", "N m/rad", "N m s/rad")
+            if e.lugre:
+                s0, s1, fc, fs, vs = e.lugre
+                rows.append((e.axis, f"LuGre '{e.name}' on {e.joint}",
+                             f"Coulomb {fc:g} {unit[0]}, static {fs:g} {unit[0]}, Stribeck {vs:g} {unit[1]}, "
+                             f"sigma0 {s0:g} {unit[2]}, sigma1 {s1:g} {unit[3]}"))
+            if e.cogging:
+                amp, periods, phase = e.cogging
+                rows.append((e.axis, f"cogging '{e.name}' on {e.joint}",
+                             f"{amp:g} {unit[0]}, {periods:g} per revolution, phase {phase:g} rad"))
+        return rows
+
+    @property
+    def current_loop_in_model(self) -> bool:
+        """Whether the MJCF's motors carry the drive's current loop (a filter actuator, act = the current)."""
+        return any(self.model.actuator_dyntype[ix.actuator] != mujoco.mjtDyn.mjDYN_NONE for ix in self._index)
+
     @property
     def timestep_s(self) -> float:
         """Physics timestep [s]."""

@@ -87,6 +87,8 @@ def describe(setup: Setup) -> str:
         lines.append(f"{p.name:<5}{'current limit [A]':<22}{p.current_limit_A:>12.3f}"
                      f"   (force limit {p.force_limit_N:.0f} N)")
         lines.append(f"{p.name:<5}{'travel [mm]':<22}{p.travel_m[0] * 1e3:>12.1f}{p.travel_m[1] * 1e3:>12.1f}")
+    lines.append("beyond eq. (3):")
+    lines += [f"{axis:<5}{element}: {value}" for axis, element, value in setup.plant.elements()]
     return "\n".join(lines)
 
 

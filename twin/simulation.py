@@ -134,6 +134,9 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
         if config.delay_steps not in (0, 1):
             raise ParameterError(f"computation delay must be 0 or 1 control periods, got {config.delay_steps!r}")
         profile = dataclasses.replace(profile, drive=dataclasses.replace(profile.drive, delay_steps=config.delay_steps))
+    if plant.current_loop_in_model and profile.drive.current_loop_hz:
+        # The model's motors carry the current loop (the machine model): the drive adds no second one.
+        profile = dataclasses.replace(profile, drive=dataclasses.replace(profile.drive, current_loop_hz=0.0))
     sensor_rng, drive_rng = child_generators(config.seed, 2)
     drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params],
                   profile.drive, CONTROL_PERIOD_S, drive_rng, ops)

@@ -22,6 +22,9 @@ from pathlib import Path
 
 from twin.plant import DEFAULT_MODEL
 
+MACHINE_MODEL = DEFAULT_MODEL.with_name("feed_drive_xy_machine.xml")
+"""The shipped machine model: the Table 1 plant with axial compliance, LuGre, cogging and a current loop."""
+
 CHANGE = 0.10
 """Relative change of Je and Be in the Fig. 16 variants (the paper's 10 %)."""
 

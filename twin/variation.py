@@ -17,11 +17,12 @@ import mujoco
 import numpy as np
 
 from twin.errors import ParameterError
-from twin.plant import AXES
+from twin.plant import AXES, LUGRE_LEVELS, passive_elements
 
 PLANT_FACTORS = {
     "mass": "mass and inertia of each carriage, the body of slide joint x1/x2 (what rides on it keeps its own)",
-    "friction": "Coulomb friction: the frictionloss of every joint (slides and rotors)",
+    "friction": "Coulomb friction: the frictionloss of every joint (slides and rotors) and the Coulomb and "
+                "static levels of every LuGre element (the machine model's guideways)",
     "damping": "viscous damping: the damping of every joint (slides and rotors)",
 }
 """Plant factor name -> what it scales (a factor multiplies the MJCF's values)."""
@@ -53,6 +54,11 @@ def plant_fields(model: mujoco.MjModel, factors: Mapping[str, float]) -> dict[st
         fields["body_mass"], fields["body_inertia"] = mass, inertia
     if "friction" in factors:
         fields["dof_frictionloss"] = model.dof_frictionloss * factors["friction"]
+        lugre = [model.actuator(e.name).id for e in passive_elements(model) if e.lugre]
+        if lugre:
+            bias = model.actuator_biasprm.copy()
+            bias[lugre, LUGRE_LEVELS.start:LUGRE_LEVELS.start + 2] *= factors["friction"]   # Coulomb, static
+            fields["actuator_biasprm"] = bias
     if "damping" in factors:
         fields["dof_damping"] = model.dof_damping * factors["damping"]
     return fields

@@ -46,16 +46,17 @@ from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL
 from twin.recorder import MemorySink
 from twin.report import DOCS, markdown_table, provenance, write_report
 from twin.simulation import RunConfig, build_controller, prepare, run
+from twin.variants import MACHINE_MODEL
 
 
 def _peak_rss_MB() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0   # Linux reports kB
 
 
-def timed_run(controller: str, duration_s: float) -> tuple[float, float]:
+def timed_run(controller: str, duration_s: float, model: Path = DEFAULT_MODEL) -> tuple[float, float]:
     """The closed loop of ``controller``: its wall time [s], then the wall time [s] of the bare
     physics of the same run, i.e. mj_step(m, d, nsub) once per period replaying its currents."""
-    setup = prepare(RunConfig(controller=controller, duration_s=duration_s))
+    setup = prepare(RunConfig(controller=controller, duration_s=duration_s, model=model))
     law, memory = build_controller(setup), MemorySink()
     start = time.perf_counter()
     result, _ = run(setup, [memory], law)
@@ -67,7 +68,7 @@ def timed_run(controller: str, duration_s: float) -> tuple[float, float]:
     plant.reset()
     plant.set_disturbance(setup.disturbance_N)
     model, data, nsub, ctrl = plant.model, plant.data, plant.substeps, plant.data.ctrl
-    first, second = (ix.actuator for ix in plant._index)
+    first, second = (ix.ctrl for ix in plant._index)
     step = mujoco.mj_step
     start = time.perf_counter()
     for i1, i2 in currents:
@@ -186,6 +187,12 @@ def main(argv: list[str] | None = None) -> int:
             rss[c] = _peak_rss_MB()
     rows = [[c, f"{bare[c] / periods * 1e6:.2f}", f"{loop[c] / periods * 1e6:.2f}", f"{loop[c] / bare[c]:.2f}",
              f"{args.duration / loop[c]:.1f}"] for c in CONTROLLERS]
+    machine = {c: [float("inf"), float("inf")] for c in CONTROLLERS}
+    for _ in range(args.repeat):
+        for c in CONTROLLERS:
+            machine[c] = [min(a, b) for a, b in zip(machine[c], timed_run(c, args.duration, MACHINE_MODEL))]
+    machine_rows = [[c, f"{bare[c] / periods * 1e6:.2f}", f"{m[1] / periods * 1e6:.2f}", f"{m[0] / periods * 1e6:.2f}",
+                     f"{m[0] / m[1]:.2f}", f"{args.duration / m[0]:.1f}"] for c, m in machine.items()]
     parts = {c: period_parts_us(c) for c in ("asmcu", "cascade")}
     part_names = list(parts["asmcu"])
     part_rows = [[name, *(f"{parts[c][name]:.2f}" for c in parts)] for name in part_names]
@@ -205,6 +212,8 @@ def main(argv: list[str] | None = None) -> int:
         "single": {"duration_s": args.duration, "periods": periods, "substeps": nsub, "repeat": args.repeat,
                    "bare_s": bare, "closed_loop_s": loop, "ratio": {c: loop[c] / bare[c] for c in CONTROLLERS},
                    "real_time_factor": {c: args.duration / loop[c] for c in CONTROLLERS}, "peak_rss_MB": rss},
+        "machine_model": {"bare_s": {c: m[1] for c, m in machine.items()},
+                          "closed_loop_s": {c: m[0] for c, m in machine.items()}},
         "period_parts_us": parts,
         "batch": batch,
         "soak": long_run,
@@ -218,6 +227,11 @@ def main(argv: list[str] | None = None) -> int:
         *markdown_table(["controller", "bare physics [us/period]", "closed loop [us/period]", "ratio",
                          "real-time factor"], rows), "",
         f"Peak resident memory of this process after all the single runs: {max(rss.values()):.0f} MB.", "",
+        "## The machine model (`models/feed_drive_xy_machine.xml`), the same runs", "",
+        "Axial compliance, LuGre and cogging elements (six passive dcmotors, two with LuGre state) and a current-loop "
+        "filter on each motor, against the Table 1 plant's bare physics of the same controller:", "",
+        *markdown_table(["controller", "Table 1 bare [us/period]", "machine bare [us/period]",
+                         "machine closed loop [us/period]", "ratio", "real-time factor"], machine_rows), "",
         "## Where a period's time goes (us, each part timed alone)", "",
         *markdown_table(["part", *parts], part_rows), "",
         *explain_gap(result), "",

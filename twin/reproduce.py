@@ -57,7 +57,7 @@ from twin.recorder import MemorySink
 from twin.report import DOCS, markdown_table, provenance, write_report
 from twin.simulation import RunConfig, prepare, run
 from twin.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
-from twin.variants import VARIANTS, variant_path
+from twin.variants import MACHINE_MODEL, VARIANTS, variant_path
 
 SERIES_STEP = 5
 """Keep every 5th control period (1 kHz) of the series drawn in the figures."""
@@ -170,6 +170,9 @@ def build_jobs(duration_s: float | None, seeds: int) -> list[Job]:
              for c in FIG17_CONTROLLERS]
     jobs += [Job(("circle", sc, c), RunConfig(controller=c, scenario=sc, trajectory="circle", duration_s=d),
                  keep_series=c == "asmcu" and sc == "paper-sim") for sc in CIRCLE_SCENARIOS for c in SIM_CONTROLLERS]
+    jobs += [Job(("machine4", c), RunConfig(controller=c, model=MACHINE_MODEL, duration_s=d)) for c in SIM_CONTROLLERS]
+    jobs += [Job(("machine5", c, s), RunConfig(controller=c, model=MACHINE_MODEL, scenario="paper-experiment", seed=s,
+                                                duration_s=d)) for c in EXPERIMENT_CONTROLLERS for s in range(seeds)]
     return jobs
 
 
@@ -211,6 +214,8 @@ class Results:
         self.variants = {(v, c): out["fig16", v, c] for v in VARIANTS for c in FIG16_CONTROLLERS}
         self.fast = {c: out["fig17", c] for c in FIG17_CONTROLLERS}
         self.circle = {(sc, c): out["circle", sc, c] for sc in CIRCLE_SCENARIOS for c in SIM_CONTROLLERS}
+        self.machine_sim = {c: out["machine4", c][0] for c in SIM_CONTROLLERS}
+        self.machine_trials = {c: [out["machine5", c, s][0] for s in range(seeds)] for c in EXPERIMENT_CONTROLLERS}
 
 
 def claims_table(r: Results) -> list[str]:
@@ -412,6 +417,8 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "Errors are those of the encoder measurement, the paper's (\"Maximum\" = max |e|, \"Average\" = "
         "mean |e| over the run, per axis).",
         "",
+        *what_changed(r),
+        "",
         "## The paper's claims",
         "",
         "The abstract and conclusion make three quantitative claims, all from the experiment (Table 5), all "
@@ -459,9 +466,9 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         f"(paper {sum(PAPER_TABLE4['asmcu']['mean']) / sum(PAPER_TABLE4['asmc']['mean']):.2f}, both axes summed), "
         f"and {_lower(mean_sum(sim['asmcu']), mean_sum(sim['smcu']))} than SMCU's "
         f"({mean_sum(sim['asmcu']) * UM:.3f} against {mean_sum(sim['smcu']) * UM:.3f} um summed; the paper "
-        "has them equal and ASMCU's maximum slightly lower). The maxima are set by the start-up transient, "
-        f"where the axes break away from static friction: they occur at t = {_max_time(sim['asmc'])} s (ASMC, "
-        f"x1, x2) and {_max_time(sim['asmcu'])} s (ASMCU), x2 starting at 0.2 s. The energy differs little "
+        "has them equal and ASMCU's maximum slightly lower). The maxima occur at t = "
+        f"{_max_time(sim['asmc'])} s (ASMC, x1, x2) and {_max_time(sim['asmcu'])} s (ASMCU); x1 starts at 0 and "
+        "x2 at 0.2 s, where each breaks away from static friction. The energy differs little "
         f"between the sliding-mode controllers (ASMCU / ASMC = {energy(sim['asmcu']) / energy(sim['asmc']):.4f}, "
         f"paper {PAPER_TABLE4['asmcu']['energy_J'] / PAPER_TABLE4['asmc']['energy_J']:.4f}); the reconstructed "
         f"motion alone needs {sim['asmc']['energy_motion_J']:.1f} J against the paper's 20.9 J total.",
@@ -595,7 +602,82 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
     ]
     for sc in CIRCLE_SCENARIOS:
         lines += [f"### {sc}", "", *circle_table(r, sc), "", img(f"circle-{sc}", f"circle, {sc}"), ""]
-    return lines
+    return lines + machine_lines(r, seeds)
+
+
+PREVIOUS_TABLE4_UM = {"asmc": (1.121, 1.284, 0.731, 0.721), "asmcu": (1.067, 0.580, 0.075, 0.142)}
+"""The previous version's paper-sim results (max x1, max x2, mean x1, mean x2 [um]), before the exact stick:
+history, quoted to say what changed."""
+
+
+def what_changed(r: Results) -> list[str]:
+    """Why these numbers differ from the previous version's."""
+    def now(c):
+        a = r.sim[c]["axes"]
+        return tuple(a[x][k] * UM for k in ("max_abs_error_m", "mean_abs_error_m") for x in AXES)
+
+    def cells(values):
+        return f"max {values[0]:.3f} / {values[1]:.3f}, mean {values[2]:.3f} / {values[3]:.3f} um"
+
+    return [
+        "## What changed in this version, and why",
+        "",
+        "The Table 1 plant now sticks exactly, as eq. (3)'s set-valued Coulomb friction does (docs/model.md, "
+        "\"Exact stick\"): MuJoCo's NoSlip post-solver, each rigid axis's friction on one joint, encoder velocities "
+        "below 1 pm/s read as 0, and a 50 us timestep. Before, the soft friction constraint let a resting axis creep "
+        "at nm/s, eq. (12)'s L*sign(xd) read the creep as motion and kicked the table (x2 held about 0.6 um off "
+        "while its reference rested). The twin now agrees with an exact stick-slip solution of eq. (3) driven by the "
+        "same controllers (tests/test_exact_stick.py: max within 10 %, mean within 20 %). In paper-sim (x1 / x2): "
+        f"ASMC {cells(PREVIOUS_TABLE4_UM['asmc'])} before, {cells(now('asmc'))} now; ASMCU "
+        f"{cells(PREVIOUS_TABLE4_UM['asmcu'])} before, {cells(now('asmcu'))} now. The x2 ratios ASMCU/ASMC, which "
+        "were an artefact of the creep (max 0.45, mean 0.20), are now those of the table below. A second plant, "
+        "the machine model, is new: its tables are at the end.",
+    ]
+
+
+def true_error_table(reports: dict[str, dict]) -> list[str]:
+    """Measured (encoder) against true (table) errors per controller and axis [um]."""
+    rows = [[c, *(f"{reports[c]['axes'][a][k] * UM:.3f}" for a in AXES
+                  for k in ("max_abs_error_m", "table_max_abs_error_m", "mean_abs_error_m", "table_mean_abs_error_m"))]
+            for c in reports]
+    head = ["controller", *(f"{a} {what}" for a in AXES for what in ("max", "true max", "mean", "true mean"))]
+    return markdown_table(head, rows)
+
+
+def machine_lines(r: Results, seeds: int) -> list[str]:
+    """Tables 4 and 5 on the machine model, beside the Table 1 plant's."""
+    ms, mt = r.machine_sim, r.machine_trials
+    mean_sum, max_sum = error("mean_abs_error_m"), error("max_abs_error_m")
+    return [
+        "## Tables 4 and 5 on the machine model",
+        "",
+        "The same runs on `models/feed_drive_xy_machine.xml`: the Table 1 plant plus axial compliance of the "
+        "screws (150 / 120 N/um, first axial modes near 433 / 537 Hz), LuGre guideway friction (static 1.3 x "
+        "Coulomb, Stribeck velocity 5 mm/s), motor cogging (24 per revolution), a once-per-lead nut torque and a "
+        "1.5 kHz current loop (docs/model.md, \"The machine model\"). The controllers still assume eq. (3) "
+        "with Table 1's values. The encoder is on the motor: \"true\" is the table's own error, after the "
+        "screw's deflection, which the controllers do not see.",
+        "",
+        "### Simulation (paper-sim)",
+        "",
+        *table4(ms),
+        "",
+        *ratios(ms),
+        "",
+        *true_error_table(ms),
+        "",
+        f"ASMCU's mean error is {mean_sum(ms['asmcu']) / mean_sum(ms['asmc']):.2f} of ASMC's on the machine "
+        f"model against {mean_sum(r.sim['asmcu']) / mean_sum(r.sim['asmc']):.2f} on the Table 1 plant (both "
+        f"axes summed); its maximum {max_sum(ms['asmcu']) / max_sum(ms['asmc']):.2f} against "
+        f"{max_sum(r.sim['asmcu']) / max_sum(r.sim['asmc']):.2f}.",
+        "",
+        f"### Experiment (paper-experiment, {seeds} trials)",
+        "",
+        *table5(mt),
+        "",
+        *table5_ratios(mt),
+        "",
+    ]
 
 
 def build_parser() -> argparse.ArgumentParser:

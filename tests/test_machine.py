@@ -10,8 +10,10 @@ import pytest
 from conftest import run_cli
 from control import CONTROLLERS
 from twin.batch import run_batch
+from twin.errors import ParameterError
 from twin.params import load_params
 from twin.plant import COGGING, LUGRE_BRISTLE, LUGRE_LEVELS, FeedDrive, passive_elements
+from twin.scenarios import SCENARIOS
 from twin.simulation import RunConfig, prepare, run
 from twin.variants import MACHINE_MODEL as MACHINE
 
@@ -88,24 +90,28 @@ def test_machine_breaks_away_above_static_friction(machine):
     np.testing.assert_allclose(v, (force - L) / be, rtol=0.05)
 
 
-@pytest.mark.parametrize("controller", list(CONTROLLERS))
-def test_every_controller_closes_the_loop_on_the_machine(controller):
-    """Every controller runs the nominal trajectory on the machine model; the table's true error (after the
-    compliance) differs from the encoder's."""
-    result, report = run(prepare(RunConfig(controller=controller, model=MACHINE, duration_s=1.0)))
+@pytest.mark.parametrize(("controller", "scenario"), [(c, s) for c in CONTROLLERS for s in SCENARIOS])
+def test_every_controller_and_scenario_closes_the_loop_on_the_machine(controller, scenario):
+    """Every controller runs every scenario on the machine model and keeps tracking (ASMCIG's lambda = 2000
+    chatters on x1 in the experiment, to 5 um: docs/model.md); the table's true error (after the compliance)
+    differs from the encoder's."""
+    result, report = run(prepare(RunConfig(controller=controller, scenario=scenario, model=MACHINE, duration_s=1.0)))
     assert result.status == "ok", result.message
     for axis in report["axes"].values():
-        assert axis["max_abs_error_m"] < 2e-6
+        assert axis["max_abs_error_m"] < 1e-5
         assert axis["table_max_abs_error_m"] != axis["max_abs_error_m"]
 
 
 def test_friction_factor_scales_lugre_and_batches_match_single_runs():
-    """friction=1.2 scales the guideways' LuGre levels with the frictionloss (L x 1.2), and a batched
-    variant of the machine model gives its single run's metrics bit for bit."""
-    config = RunConfig(controller="asmcu", model=MACHINE, duration_s=0.3, variation=(("friction", 1.2),))
+    """friction=1.2 scales the guideways' LuGre levels with the frictionloss (L x 1.2), stiffness=0.5 the
+    screws' axial stiffness, and a batched variant of the machine model gives its single run's metrics bit
+    for bit."""
+    config = RunConfig(controller="asmcu", model=MACHINE, duration_s=0.3,
+                       variation=(("friction", 1.2), ("stiffness", 0.5)))
     setup = prepare(config)
     for p, nominal in zip(setup.plant.params, FeedDrive(MACHINE).params):
         assert p.L == pytest.approx(1.2 * nominal.L, rel=1e-12)
+    np.testing.assert_allclose(setup.plant.model.tendon_stiffness, 0.5 * FeedDrive(MACHINE).model.tendon_stiffness)
     _, single = run(setup)
     ((result, batched),) = run_batch([config])
     assert result.status == "ok"
@@ -118,3 +124,14 @@ def test_describe_lists_the_machine_elements():
     for text in ("axially compliant: 150 N/um", "current loop: first order, 106.1 us (1500 Hz)",
                  "LuGre 'guideway1' on x1: Coulomb 20 N, static 26 N", "cogging 'nut2' on rotor2"):
         assert text in proc.stdout
+
+
+@pytest.mark.parametrize("trajectory", ["high-speed", "circle"])
+def test_machine_runs_the_other_trajectories(trajectory):
+    result, _ = run(prepare(RunConfig(controller="asmcu", model=MACHINE, trajectory=trajectory, duration_s=1.0)))
+    assert result.status == "ok", result.message
+
+
+def test_stiffness_factor_is_refused_on_a_rigid_screw():
+    with pytest.raises(ParameterError, match="compliant screws"):
+        prepare(RunConfig(variation=(("stiffness", 0.5),)))

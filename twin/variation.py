@@ -24,6 +24,7 @@ PLANT_FACTORS = {
     "friction": "Coulomb friction: the frictionloss of every joint (slides and rotors) and the Coulomb and "
                 "static levels of every LuGre element (the machine model's guideways)",
     "damping": "viscous damping: the damping of every joint (slides and rotors)",
+    "stiffness": "axial stiffness of every compliant screw: the stiffness of tendons screw1/screw2 (machine model)",
 }
 """Plant factor name -> what it scales (a factor multiplies the MJCF's values)."""
 
@@ -61,6 +62,14 @@ def plant_fields(model: mujoco.MjModel, factors: Mapping[str, float]) -> dict[st
             fields["actuator_biasprm"] = bias
     if "damping" in factors:
         fields["dof_damping"] = model.dof_damping * factors["damping"]
+    if "stiffness" in factors:
+        screws = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, f"screw{i + 1}") for i in range(len(AXES))]
+        if not all(model.tendon_stiffness[screws] > 0.0):
+            raise ParameterError("the stiffness factor scales compliant screws (a tendon stiffness, as in the "
+                                 "machine model); this model's screws are rigid")
+        stiffness = model.tendon_stiffness.copy()
+        stiffness[screws] *= factors["stiffness"]
+        fields["tendon_stiffness"] = stiffness
     return fields
 
 

@@ -2,13 +2,15 @@
 
 from control.base import AxisController, Controller, NominalAxis
 from control.cascade import CascadeAxis, CascadeGains, CascadeTuning
+from control.open_loop import OpenLoopAxis
 from control.params import DEFAULT_PARAMS_FILE, ControlParams
-from control.registry import CONTROLLERS, PAPER_CONTROLLERS, make_controller
+from control.registry import CONTROLLERS, OPEN_LOOP, PAPER_CONTROLLERS, make_controller
 from control.smc import Readings, SlidingModeAxis, SMCConstants, SMCGains
 
 __all__ = [
     "CONTROLLERS",
     "DEFAULT_PARAMS_FILE",
+    "OPEN_LOOP",
     "PAPER_CONTROLLERS",
     "AxisController",
     "CascadeAxis",
@@ -17,6 +19,7 @@ __all__ = [
     "ControlParams",
     "Controller",
     "NominalAxis",
+    "OpenLoopAxis",
     "Readings",
     "SMCConstants",
     "SMCGains",

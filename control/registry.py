@@ -7,6 +7,7 @@ from functools import partial
 
 from control.base import Controller
 from control.cascade import CascadeAxis, CascadeGains
+from control.open_loop import NAME as OPEN_LOOP_NAME
 from control.ops import SCALAR, ScalarOps
 from control.params import ControlParams
 from control.smc import SlidingModeAxis, gains_used
@@ -40,11 +41,18 @@ CONTROLLERS: dict[str, Builder] = {
     "asmcu": partial(sliding_mode, adaptive=True, compensated=True),
     "cascade": _cascade,
 }
-"""Controller name -> builder(name, params, period_s, force_limits_N, preset, ops)."""
+"""Controller name -> builder(name, params, period_s, force_limits_N, preset, ops). The closed-loop
+laws; the ``open-loop`` controller (control.open_loop, :data:`OPEN_LOOP`) is built from a current
+profile instead (twin.simulation.build_controller) and only runs alone."""
+
+OPEN_LOOP = OPEN_LOOP_NAME
+"""The open-loop controller's name (``--controller open-loop --excitation FILE.csv``)."""
+
 
 def gains_of(name: str) -> frozenset[str]:
-    """The Table 2/3 gains (params.toml keys) controller ``name`` uses (none for the cascade)."""
-    builder = CONTROLLERS[name]
+    """The Table 2/3 gains (params.toml keys) controller ``name`` uses (none for the cascade and the
+    open loop)."""
+    builder = CONTROLLERS.get(name)
     if not isinstance(builder, partial):
         return frozenset()
     return gains_used(builder.keywords["compensated"], builder.keywords.get("raised_lambda", False))

@@ -12,6 +12,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
+from control.params import DEFAULT_PARAMS_FILE
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import Terminated, TwinError
 from twin.plant import AXES, DEFAULT_MODEL
@@ -137,16 +138,38 @@ def _finite(value):
     return value
 
 
-def check_distinct_outputs(outputs: dict[str, Path | None]) -> None:
-    """Refuse two output options naming one file (raises TwinError): they would overwrite each other."""
+def check_distinct_outputs(outputs: dict[str, Path | None], inputs: dict[str, Path | None] | None = None) -> None:
+    """Refuse two output options naming one file, or an output naming one of the run's input files
+    (raises TwinError): they would overwrite each other, or the input.
+
+    Args:
+        outputs: option (as the user typed it) -> the file it writes, or None.
+        inputs: option -> the file it reads (the model, parameter file, trajectory CSV, excitation),
+            or None; only existing regular files are compared.
+    """
+    read: dict[str, str] = {}
+    for option, path in (inputs or {}).items():
+        if path is not None and path.is_file():
+            read.setdefault(os.path.realpath(path), option)
     seen: dict[str, str] = {}
     for option, path in outputs.items():
         if path is None or (path.exists() and not path.is_file()):     # /dev/null may take several
             continue
         key = os.path.realpath(path)
+        if key in read:
+            raise TwinError(f"{option} names {path}, the input file of {read[key]}; writing it would overwrite "
+                            "the input: choose another file")
         if key in seen:
             raise TwinError(f"{seen[key]} and {option} name the same file {path}; give each its own")
         seen[key] = option
+
+
+def condition_inputs(args: argparse.Namespace) -> dict[str, Path | None]:
+    """The input files that :func:`add_condition_arguments`' options read (for check_distinct_outputs):
+    the model, the parameter file (the shipped one by default) and a CSV trajectory."""
+    trajectory = args.trajectory
+    return {"--model": args.model, "--params": args.params or DEFAULT_PARAMS_FILE,
+            "--trajectory": Path(trajectory) if trajectory and trajectory.lower().endswith(".csv") else None}
 
 
 def check_output_path(path: Path) -> None:

@@ -18,6 +18,10 @@ class TrajectoryError(TwinError):
     """A reference trajectory is unknown or malformed."""
 
 
+class ExcitationError(TwinError):
+    """An open-loop excitation (a current profile, ``--excitation``) is unreadable or malformed."""
+
+
 class ParameterError(TwinError):
     """A parameter file or value is invalid."""
 

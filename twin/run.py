@@ -17,7 +17,7 @@ from pathlib import Path
 
 import mujoco
 
-from control import CONTROLLERS, DEFAULT_PARAMS_FILE, PAPER_CONTROLLERS
+from control import CONTROLLERS, DEFAULT_PARAMS_FILE, OPEN_LOOP, PAPER_CONTROLLERS
 from twin.cli import (
     EXIT_RUN_FAILED,
     EXIT_SIGNAL,
@@ -28,6 +28,7 @@ from twin.cli import (
     check_output_path,
     command_signals,
     condition_fields,
+    condition_inputs,
     port,
     positive,
     write_json_atomic,
@@ -40,9 +41,13 @@ from twin.simulation import RunConfig, Setup, build_controller, prepare, run
 
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m twin.run", description=__doc__.split("\n\n")[0])
-    p.add_argument("--controller", choices=list(CONTROLLERS), default="asmcu",
-                   help="control law (default: %(default)s)")
+    p.add_argument("--controller", choices=[*CONTROLLERS, OPEN_LOOP], default="asmcu",
+                   help=f"control law, or {OPEN_LOOP}: the motor currents of --excitation (default: %(default)s)")
     add_condition_arguments(p)
+    p.add_argument("--excitation", type=Path, default=None, metavar="FILE.csv",
+                   help=f"with --controller {OPEN_LOOP}: motor currents to apply, CSV columns t,i1,i2 (s, A), held "
+                        "for each 0.2 ms period; the reference holds at home unless --trajectory is given, the "
+                        "duration is the last time, no disturbance unless --disturbance is given (docs/frf.md)")
     p.add_argument("--metrics-json", type=Path, default=None, metavar="FILE", help="write the metrics as JSON")
     p.add_argument("--describe", action="store_true",
                    help="print the model's lumped parameters next to Table 1 and exit")
@@ -136,7 +141,11 @@ def check_port_free(port: int, option: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    config = RunConfig(controller=args.controller, **condition_fields(args))
+    if args.controller == OPEN_LOOP and args.excitation is None:
+        parser.error(f"--controller {OPEN_LOOP} needs --excitation FILE.csv (columns t,i1,i2: s, A)")
+    if args.excitation is not None and args.controller != OPEN_LOOP:
+        parser.error(f"--excitation drives the axes open loop: it needs --controller {OPEN_LOOP}")
+    config = RunConfig(controller=args.controller, excitation=args.excitation, **condition_fields(args))
     if args.serve and args.spawn:
         parser.error("--serve and --spawn both host a viewer on the gRPC port; choose one")
     if args.describe and (args.rrd or args.mcap or args.serve or args.spawn or args.connect is not None):
@@ -146,7 +155,8 @@ def main(argv: list[str] | None = None) -> int:
                                frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port)
     restore_signals = command_signals()
     try:
-        check_distinct_outputs({"--metrics-json": args.metrics_json, "--rrd": args.rrd, "--mcap": args.mcap})
+        check_distinct_outputs({"--metrics-json": args.metrics_json, "--rrd": args.rrd, "--mcap": args.mcap},
+                               {**condition_inputs(args), "--excitation": args.excitation})
         for path in (args.metrics_json, args.rrd, args.mcap):
             if path is not None:
                 check_output_path(path)

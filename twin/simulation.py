@@ -12,11 +12,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from control import DEFAULT_PARAMS_FILE, Controller, ControlParams, make_controller
+from control.open_loop import NAME as OPEN_LOOP
+from control.open_loop import open_loop
 from control.ops import SCALAR, ScalarOps
 from control.registry import gains_of
 from control.smc import SMCGains
 from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
+from twin.excitation import Excitation, load_excitation
 from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
 from twin.metrics import MetricsSink
 from twin.noise import child_generators
@@ -26,7 +29,7 @@ from twin.profiles import PROFILES, Profile
 from twin.recorder import Sink
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.sensors import Encoder, Sensor
-from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory
+from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
 from twin.variation import (
     DISTURBANCE,
     GAIN_PREFIX,
@@ -64,6 +67,10 @@ class RunConfig:
         params: controller parameter file; None uses the shipped control/params.toml.
         variation: (name, value) pairs of twin.variation: plant factors on the MJCF's values,
             ``gain.<name>`` factors on the preset's gains, ``disturbance_N`` (what a sweep varies).
+        excitation: the current profile (CSV ``t,i1,i2``, twin.excitation) of the ``open-loop``
+            controller, which needs one and is the only one to take one. Its run holds the
+            reference at home unless a trajectory is given, lasts the excitation's last time unless
+            a duration is given, and has no disturbance unless one is given.
     """
 
     controller: str = "asmcu"
@@ -80,6 +87,7 @@ class RunConfig:
     seed: int = 0
     params: Path | None = None
     variation: tuple[tuple[str, float], ...] = ()
+    excitation: Path | None = None
 
 
 @dataclass
@@ -98,6 +106,7 @@ class Setup:
     drive: Drive
     sensor: Sensor
     duration_s: float
+    excitation: Excitation | None = None
 
 
 def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
@@ -108,7 +117,15 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
     if config.scenario not in SCENARIOS:
         raise ParameterError(f"unknown scenario '{config.scenario}' (choose from {', '.join(SCENARIOS)})")
     scenario = SCENARIOS[config.scenario]
+    open_loop_run = config.controller == OPEN_LOOP
+    if open_loop_run != (config.excitation is not None):
+        raise ParameterError(f"the {OPEN_LOOP} controller needs an excitation file (--excitation FILE.csv)"
+                             if open_loop_run else
+                             f"an excitation file drives the axes open loop: it needs the {OPEN_LOOP} controller "
+                             f"(--controller {OPEN_LOOP}), not {config.controller}")
     plant = FeedDrive(config.model)
+    excitation = (load_excitation(config.excitation, [p.current_limit_A for p in plant.params])
+                  if open_loop_run else None)
     params = load_params(config.params)
     readings = {k: v for k, v in (("reference_input", config.reference_input),
                                   ("switching_factor", config.switching_factor)) if v is not None}
@@ -117,13 +134,18 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
     preset = config.preset or scenario.preset
     if preset not in params.presets:
         raise ParameterError(f"unknown gain preset '{preset}' (the parameter file has {', '.join(params.presets)})")
-    trajectory = get_trajectory(config.trajectory or scenario.trajectory)
+    if excitation is not None and config.trajectory is None:     # open loop: the errors are displacements
+        trajectory = hold("home", plant.encoder_positions(), excitation.duration_s)
+    else:
+        trajectory = get_trajectory(config.trajectory or scenario.trajectory)
     check_within_travel(trajectory, [p.travel_m for p in plant.params])
-    duration = trajectory.duration_s if config.duration_s is None else config.duration_s
+    default_duration = excitation.duration_s if excitation is not None else trajectory.duration_s
+    duration = default_duration if config.duration_s is None else config.duration_s
     if not (math.isfinite(duration) and CONTROL_PERIOD_S <= duration <= MAX_DURATION_S):
         raise ParameterError(f"duration must be between one control period ({CONTROL_PERIOD_S * 1e3:g} ms) and "
                              f"{MAX_DURATION_S:g} s, got {duration!r} s")
-    disturbance = scenario.disturbance_N if config.disturbance_N is None else tuple(config.disturbance_N)
+    default_disturbance = (0.0,) * len(AXES) if excitation is not None else scenario.disturbance_N
+    disturbance = default_disturbance if config.disturbance_N is None else tuple(config.disturbance_N)
     if len(disturbance) != len(AXES) or not all(math.isfinite(d) for d in disturbance):
         raise ParameterError(f"disturbance must be {len(AXES)} finite forces in N, got {disturbance!r}")
     profile_name = config.profile or scenario.profile
@@ -143,7 +165,7 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
     sensor = Encoder(profile.sensing, [p.lead_m for p in plant.params], CONTROL_PERIOD_S, sensor_rng, ops)
     base = Setup(dataclasses.replace(config, variation=()), scenario, plant, params,
                  config.params or DEFAULT_PARAMS_FILE, preset, trajectory, disturbance, profile, drive, sensor,
-                 duration)
+                 duration, excitation)
     return vary(base, config.variation)
 
 
@@ -179,6 +201,8 @@ def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
 def describe_run(setup: Setup) -> dict:
     """The run's identity, as written at the top of the metrics JSON and the recordings."""
     c = setup.config
+    excitation = ({"excitation": {"path": str(setup.excitation.path), "sha256": setup.excitation.sha256}}
+                  if setup.excitation is not None else {})
     return {
         "controller": c.controller,
         "scenario": setup.scenario.name,
@@ -196,11 +220,20 @@ def describe_run(setup: Setup) -> dict:
         "model": {"path": str(setup.plant.path), "sha256": setup.plant.sha256},
         "params": {"path": str(setup.params_path),
                    "sha256": hashlib.sha256(setup.params_path.read_bytes()).hexdigest()},
+        **excitation,
     }
 
 
 def build_controller(setup: Setup, ops: ScalarOps = SCALAR) -> Controller:
-    """The controller ``setup.config`` names, with the run's parameters, preset and drive limits."""
+    """The controller ``setup.config`` names, with the run's parameters, preset and drive limits
+    (the open-loop one with the run's excitation; it runs alone, not in a batch)."""
+    if setup.config.controller == OPEN_LOOP:
+        if ops is not SCALAR or setup.excitation is None:
+            raise ParameterError(f"the {OPEN_LOOP} controller runs a single simulation with its --excitation "
+                                 "(twin.run), not a batch or a sweep")
+        currents = setup.excitation.currents_A
+        return open_loop(setup.excitation.t_s.tolist(), {axis: currents[:, k].tolist() for k, axis in enumerate(AXES)},
+                         setup.params.plant, CONTROL_PERIOD_S)
     return make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
                            dict(zip(AXES, setup.drive.force_limits_N)), setup.preset, ops)
 

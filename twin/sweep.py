@@ -36,6 +36,7 @@ from twin.cli import (
     check_output_path,
     command_signals,
     condition_fields,
+    condition_inputs,
     integer,
     write_atomic,
 )
@@ -247,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     interrupted = None
     failed: list[str] = []
     try:
-        check_distinct_outputs({"--out": args.out, "--plot": plot})
+        check_distinct_outputs({"--out": args.out, "--plot": plot}, condition_inputs(args))
         for path in (args.out, plot):
             check_output_path(path)
         chosen = variations(args.vary, args.samples, args.seed)

@@ -204,28 +204,34 @@ NAMED: dict[str, Callable[[], Trajectory]] = {
 
 # -- CSV --------------------------------------------------------------------------------
 
-def _parse_rows(path: Path) -> tuple[list[str], np.ndarray, list[int]]:
-    """Header, values (rows x columns) and the file line number of each row."""
+def parse_csv_rows(path: Path, what: str = "trajectory", header_hint: str = "t,x1,x2",
+                   error: type[Exception] = TrajectoryError) -> tuple[list[str], np.ndarray, list[int]]:
+    """Header, values (rows x columns) and the file line number of each row of a numeric CSV.
+
+    Raises ``error`` with one line for an unreadable or empty file, a row of the wrong length, a
+    value that is not a number, NaN or Inf; ``what`` and ``header_hint`` name the file's kind and
+    expected header in those messages (twin.excitation reads its current profiles with it).
+    """
     try:
         text = path.read_text(encoding="utf-8-sig")   # tolerate the byte-order mark spreadsheets write
     except (OSError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or exc
-        raise TrajectoryError(f"{path}: cannot read trajectory file ({reason})") from None
+        raise error(f"{path}: cannot read {what} file ({reason})") from None
     rows = [(n, r) for n, r in enumerate(csv.reader(text.splitlines()), start=1) if any(c.strip() for c in r)]
     if not rows:
-        raise TrajectoryError(f"{path}: empty trajectory file (expected a header t,x1,x2)")
+        raise error(f"{path}: empty {what} file (expected a header {header_hint})")
     header = [c.strip() for c in rows[0][1]]
     data = []
     for lineno, row in rows[1:]:
         if len(row) != len(header):
-            raise TrajectoryError(f"{path}: line {lineno} has {len(row)} values, the header has {len(header)}")
+            raise error(f"{path}: line {lineno} has {len(row)} values, the header has {len(header)}")
         try:
             values = [float(c) for c in row]
         except ValueError:
-            raise TrajectoryError(f"{path}: line {lineno} has a value that is not a number: {','.join(row)}") from None
+            raise error(f"{path}: line {lineno} has a value that is not a number: {','.join(row)}") from None
         bad = [(h, v) for h, v in zip(header, values) if not math.isfinite(v)]
         if bad:
-            raise TrajectoryError(f"{path}: line {lineno}: {bad[0][0]} is {bad[0][1]} (NaN and Inf are not allowed)")
+            raise error(f"{path}: line {lineno}: {bad[0][0]} is {bad[0][1]} (NaN and Inf are not allowed)")
         data.append(values)
     return header, np.array(data, dtype=float).reshape(len(data), len(header)), [n for n, _ in rows[1:]]
 
@@ -252,7 +258,7 @@ def load_csv(path: str | Path) -> Trajectory:
             ``CSV_MIN_SAMPLES`` rows, or samples more than ``CSV_MAX_SPACING_S`` apart.
     """
     path = Path(path)
-    header, data, lines = _parse_rows(path)
+    header, data, lines = parse_csv_rows(path)
     allowed = ["t", *AXES, "v1", "v2", "a1", "a2"]
     for col in header:
         if col not in allowed:
@@ -338,3 +344,11 @@ def check_within_travel(trajectory: Trajectory, travel_m: Sequence[tuple[float, 
         if tmin < lo or tmax > hi:
             raise TrajectoryError(f"{trajectory.name}: axis {axis} goes to [{tmin * 1e3:.3f}, {tmax * 1e3:.3f}] mm, "
                                   f"beyond its travel [{lo * 1e3:.1f}, {hi * 1e3:.1f}] mm")
+
+
+def hold(name: str, positions_m: Sequence[float], duration_s: float) -> Trajectory:
+    """A reference at rest at ``positions_m`` (one per axis) for ``duration_s`` (and after)."""
+    def constant(x: float) -> Curve:
+        return lambda t: np.full(np.shape(t), x, dtype=float)
+    return Trajectory(name, float(duration_s), tuple(constant(float(x)) for x in positions_m),
+                      tuple(constant(0.0) for _ in positions_m), tuple(constant(0.0) for _ in positions_m))

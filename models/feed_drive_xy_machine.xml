@@ -34,13 +34,18 @@
      [A], act = the current that flows. A period of computation delay: add delay="0.0002"
      nsample="4" to the motors (MuJoCo's actuator delay, in s), or use the twin's --delay-steps 1.
 
-  Numerics as in feed_drive_xy.xml: timestep 50 us (the axial modes at 433 / 537 Hz get 46 / 37
-  steps a period), implicitfast (joint and tendon damping implicit), NoSlip for the rotors'
-  frictionloss.
+  Numerics: timestep 50 us as in feed_drive_xy.xml (the axial modes at 433 / 537 Hz get 46 / 37
+  steps a period), NoSlip for the rotors' frictionloss, and the Euler integrator (joint damping
+  implicit, tendon damping explicit: h*c/mu = 0.014, far inside its stability bound).
+  Not implicitfast: it takes the LuGre elements' velocity derivative (-sigma1, the pre-sliding
+  value) into its implicit step, which adds h*sigma1 = 1.8 / 0.9 kg of apparent mass to the
+  carriages even while they slide, and moved the measured axial resonances 2-3.5 % low
+  (python -m twin.frf: 424.9 / 518.3 Hz against 433.3 / 537.3 Hz analytic; with Euler within
+  0.3 %).
 -->
 <mujoco model="feed_drive_xy_machine">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.00005" integrator="implicitfast" noslip_iterations="5">
+  <option timestep="0.00005" integrator="Euler" noslip_iterations="5">
     <flag contact="disable"/>
   </option>
 

@@ -63,10 +63,14 @@ class Controller:
     Args:
         name: the name users select it by (``--controller``).
         axes: axis name -> its controller, in axis order.
+        tracks_reference: whether it closes a loop on the reference (the loop's following-error
+            bound then stops a lost run).
     """
 
-    def __init__(self, name: str, axes: Mapping[str, AxisController]):
+    def __init__(self, name: str, axes: Mapping[str, AxisController], tracks_reference: bool = True):
         self.name = name
+        self.tracks_reference = tracks_reference
+        """False for an open-loop controller: its "error" is a displacement, not a loop that is lost."""
         self.axes = dict(axes)
         self._laws = tuple(self.axes.values())
         self.signal_names = tuple(f"{axis}/{signal}" for axis, law in self.axes.items()

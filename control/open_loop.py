@@ -64,4 +64,4 @@ def open_loop(times_s: Sequence[float], currents_A: Mapping[str, Sequence[float]
     """The open-loop controller of every axis of ``plant`` (nominal values: the drive's Kmu), from
     the profile's times and each axis's currents."""
     return Controller(NAME, {axis: OpenLoopAxis(times_s, currents_A[axis], nom.Kmu, period_s)
-                             for axis, nom in plant.items()})
+                             for axis, nom in plant.items()}, tracks_reference=False)

@@ -192,3 +192,11 @@ def test_the_open_loop_axis_holds_and_resets():
     assert forces == [100.0, 100.0, -200.0, -200.0, -200.0, 300.0, 300.0, 300.0]
     law.reset()
     assert law.update(0.0, 0.0, 0.0, 0.0, 0.0) == 100.0 and law.signals() == (1.0,)
+
+
+def test_an_open_loop_move_beyond_the_following_error_bound_runs_on(tmp_path):
+    """An open loop's error is a displacement: a 70 mm move is not a lost loop (closed loops stop at 10 mm)."""
+    path = _write(tmp_path, "t,i1,i2\n0,1.5,0\n0.4,1.5,0\n")
+    result, report = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path)))
+    assert result.status == "ok", result.message
+    assert report["axes"]["x1"]["max_abs_error_m"] > 0.05

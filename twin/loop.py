@@ -16,6 +16,7 @@ the status of the run, so a failed or interrupted run still leaves complete reco
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 from collections.abc import Sequence
@@ -62,12 +63,13 @@ class RunResult:
     signal: str | None = None
 
 
-def divergence_reason(pos, x_r, u) -> str | None:
-    """Why this period shows a lost simulation, or None (per-axis floats)."""
+def divergence_reason(pos, x_r, u, tracking_bound_m: float = TRACKING_ERROR_BOUND_M) -> str | None:
+    """Why this period shows a lost simulation, or None (per-axis floats; an open loop passes
+    ``tracking_bound_m=inf``: its error is a displacement)."""
     for k, (p, r, f) in enumerate(zip(pos, x_r, u)):
         if not -DIVERGENCE_BOUND_M < p < DIVERGENCE_BOUND_M:
             return f"measured position of axis {k + 1} is {p:.6g} m (beyond +-{DIVERGENCE_BOUND_M:g} m or not a number)"
-        if not -TRACKING_ERROR_BOUND_M < r - p < TRACKING_ERROR_BOUND_M:
+        if not -tracking_bound_m < r - p < tracking_bound_m:
             return (f"tracking error of axis {k + 1} is {(r - p) * 1e3:.4g} mm "
                     f"(beyond +-{TRACKING_ERROR_BOUND_M * 1e3:g} mm: the loop is lost)")
         if not -FORCE_BOUND_N < f < FORCE_BOUND_N:
@@ -155,6 +157,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
             snap_times.clear()
             snap_qpos.clear()
 
+    tracking_bound = TRACKING_ERROR_BOUND_M if controller.tracks_reference else math.inf
     limits = [lim * (1.0 - 1e-9) for lim in drive.current_limits_A]
     saturated = [0] * len(limits)
     saturation_steps = round(SATURATION_LIMIT_S / period_s)
@@ -174,7 +177,7 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
                         snap_qpos.append(plant.data.qpos.copy())
                     pos, vel = sensor.measure(plant)
                     u = controller.update(x_r, v_r, a_r, pos, vel)
-                    why = divergence_reason(pos, x_r, u)
+                    why = divergence_reason(pos, x_r, u, tracking_bound)
                     if why is not None:
                         status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
                         break

@@ -108,8 +108,8 @@ def test_a_trajectory_and_a_duration_override_the_defaults(tmp_path):
     ("t,i1,i2\n0,0,0\n0.1,0,inf\n", "i2 is inf"),
     ("t,i1,i2\n0,0,0\n", "1 row; an excitation needs at least two"),
     ("t,i1,i2\n0.01,0,0\n0.1,0,0\n", "time must start at 0 s"),
-    ("t,i1,i2\n0,0,0\n0.2,1,0\n0.1,0,0\n", "time is not increasing at line 4"),
-    ("t,i1,i2\n0,0,0\n0.1,1,0\n0.1,0,0\n", "time is repeated at line 4"),
+    ("t,i1,i2\n0,0,0\n0.2,1,0\n0.1,0,0\n", "time is not strictly increasing at line 4"),
+    ("t,i1,i2\n0,0,0\n0.1,1,0\n0.1,0,0\n", "not strictly increasing at line 4 (t = 0.1 s repeated)"),
     ("t,i1,i2\n0,0,0\n0.00001,0,0\n", "before one control period"),
     ("t,i1,i2\n0,0,0\n0.1,0,-10.5\n", "line 3: i2 = -10.5 A is beyond the current limit of axis x2 (+-10 A"),
 ])
@@ -125,7 +125,7 @@ def test_bad_files_are_refused_with_one_line(tmp_path, text, message):
     ("time,i1,i2\n0,0,0\n0.1,0,0\n", "unknown column 'time'"),
     ("t,i1,i2\n0,1,x\n0.1,0,0\n", "not a number"),
     ("t,i1,i2\n0,0,0\n0.1,inf,0\n", "NaN and Inf are not allowed"),
-    ("t,i1,i2\n0,0,0\n0.1,0,0\n0.05,0,0\n", "time is not increasing at line 4"),
+    ("t,i1,i2\n0,0,0\n0.1,0,0\n0.05,0,0\n", "time is not strictly increasing at line 4"),
     ("t,i1,i2\n1,0,0\n2,0,0\n", "time must start at 0 s"),
     ("t,i1,i2\n0,12,0\n0.1,0,0\n", "i1 = 12 A is beyond the current limit of axis x1"),
 ])

@@ -27,7 +27,7 @@ import numpy as np
 from control.open_loop import TIME_TOLERANCE_PERIODS
 from twin.errors import ExcitationError
 from twin.plant import AXES, CONTROL_PERIOD_S
-from twin.trajectory import parse_csv_rows
+from twin.trajectory import check_times, parse_csv_rows
 
 CURRENT_COLUMNS = tuple(f"i{k + 1}" for k in range(len(AXES)))
 """The current columns, one per axis in axis order (``i1`` drives ``x1``)."""
@@ -83,13 +83,7 @@ def load_excitation(path: str | Path, current_limits_A: Sequence[float]) -> Exci
                               "least two (the last row's time ends it)")
     col = {name: data[:, i] for i, name in enumerate(header)}
     t = col["t"]
-    if t[0] != 0.0:
-        raise ExcitationError(f"{path}: time must start at 0 s (line {lines[0]}), it starts at {t[0]:g} s")
-    dt = np.diff(t)
-    if np.any(dt <= 0.0):
-        k = int(np.argmax(dt <= 0.0))
-        what = "repeated" if dt[k] == 0.0 else "not increasing"
-        raise ExcitationError(f"{path}: time is {what} at line {lines[k + 1]} (t = {t[k + 1]:g} s after {t[k]:g} s)")
+    check_times(path, t, lines, ExcitationError)
     currents = np.column_stack([col[name] for name in CURRENT_COLUMNS])
     for k, (name, limit) in enumerate(zip(CURRENT_COLUMNS, current_limits_A)):
         over = np.abs(currents[:, k]) > limit

@@ -236,6 +236,20 @@ def parse_csv_rows(path: Path, what: str = "trajectory", header_hint: str = "t,x
     return header, np.array(data, dtype=float).reshape(len(data), len(header)), [n for n, _ in rows[1:]]
 
 
+def check_times(path: Path, t: np.ndarray, lines: Sequence[int],
+                error: type[Exception] = TrajectoryError) -> np.ndarray:
+    """Refuse a CSV time column that does not start at 0 or is not strictly increasing (raises
+    ``error`` with the file line); return its steps [s]."""
+    if t[0] != 0.0:
+        raise error(f"{path}: time must start at 0 s (line {lines[0]}), it starts at {t[0]:g} s")
+    dt = np.diff(t)
+    if np.any(dt <= 0.0):
+        k = int(np.argmax(dt <= 0.0))
+        after = "repeated" if dt[k] == 0.0 else f"after {t[k]:g} s"
+        raise error(f"{path}: time is not strictly increasing at line {lines[k + 1]} (t = {t[k + 1]:g} s {after})")
+    return dt
+
+
 def smooth_fit(t: np.ndarray, y: np.ndarray):
     """Least-squares quintic spline of samples ``y(t)`` (scipy ``make_lsq_spline``, k=5) with
     knots every max(FIT_KNOT_SPACING_S, 6 sample spacings)."""
@@ -272,13 +286,7 @@ def load_csv(path: str | Path) -> Trajectory:
         raise TrajectoryError(f"{path}: {len(data)} samples; a trajectory needs at least {CSV_MIN_SAMPLES}")
     col = {name: data[:, i] for i, name in enumerate(header)}
     t = col["t"]
-    if t[0] != 0.0:
-        raise TrajectoryError(f"{path}: time must start at 0 s, it starts at {t[0]:g} s")
-    dt = np.diff(t)
-    if np.any(dt <= 0.0):
-        k = int(np.argmax(dt <= 0.0))
-        raise TrajectoryError(f"{path}: time is not strictly increasing at line {lines[k + 1]} "
-                              f"(t = {t[k + 1]:g} s after {t[k]:g} s)")
+    dt = check_times(path, t, lines)
     if dt.max() > CSV_MAX_SPACING_S * (1.0 + 1e-9):   # tolerate rounding in printed times
         k = int(np.argmax(dt))
         raise TrajectoryError(f"{path}: samples {dt[k]:g} s apart at t = {t[k]:g} s; at most "

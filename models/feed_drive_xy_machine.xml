@@ -32,7 +32,7 @@
   5. Drive: the motor is a <general> whose first-order filter (filterexact, time constant
      1/(2*pi*1500 Hz) = 106.1 us) is the servo amplifier's current loop: ctrl = commanded current
      [A], act = the current that flows. A period of computation delay: add delay="0.0002"
-     nsample="4" to the motors (MuJoCo's actuator delay, in s), or use the twin's --delay-steps 1.
+     nsample="4" to the motors (MuJoCo's actuator delay, in s), or the twin's delay-steps option (one period).
 
   Numerics: timestep 50 us as in feed_drive_xy.xml (the axial modes at 433 / 537 Hz get 46 / 37
   steps a period), NoSlip for the rotors' frictionloss, and the Euler integrator (joint damping

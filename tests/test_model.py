@@ -81,3 +81,11 @@ def test_every_model_steps_without_warnings(path):
         drive.step(100)
     assert drive.warnings() == []
     assert all(math.isfinite(x) for x in drive.table_positions())
+
+
+@pytest.mark.parametrize("path", MODELS, ids=lambda p: p.name)
+def test_every_model_is_plain_xml(path):
+    """Every shipped MJCF parses as standard XML (no '--' inside a comment): the fitted-model and
+    variant writers edit it with xml.etree, not only MuJoCo's lenient parser."""
+    import xml.etree.ElementTree as ET
+    ET.parse(path)

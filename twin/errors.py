@@ -22,6 +22,10 @@ class ExcitationError(TwinError):
     """An open-loop excitation (a current profile, ``--excitation``) is unreadable or malformed."""
 
 
+class LogError(TwinError):
+    """A drive's log (``python -m twin.identify LOG.csv``) is unreadable, malformed or does not excite the axes."""
+
+
 class ParameterError(TwinError):
     """A parameter file or value is invalid."""
 

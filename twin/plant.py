@@ -301,9 +301,11 @@ class FeedDrive:
         return other
 
     def model_changed(self) -> None:
-        """Re-derive the lumped parameters and the state after ``model``'s fields were edited in place."""
+        """Re-derive the model's constants, the lumped parameters and the state after ``model``'s fields
+        were edited in place (MuJoCo 4 only sees an edited ``body_inertia`` after ``mj_setConst``)."""
         self._lump_rigid_friction()
         self.data = mujoco.MjData(self.model)
+        mujoco.mj_setConst(self.model, self.data)
         self.params = self._derive_params()
         self.reset()
 

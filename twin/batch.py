@@ -179,18 +179,20 @@ def _run_chunk(shared: Setup, setups: Sequence[Setup], nthread: int,
 
 
 def _with_gain_arrays(shared: Setup, setups: Sequence[Setup]) -> Setup:
-    """``shared`` with the preset's gains as arrays over the variants (floats where all agree)."""
+    """``shared`` with the preset's gains and the open constants as arrays over the variants (floats
+    where all agree)."""
     rows = {axis: [s.params.presets[s.preset][axis] for s in setups] for axis in AXES}
 
-    def stacked(gains):
+    def stacked(records):
         values = {}
-        for f in dataclasses.fields(gains[0]):
-            column = np.array([getattr(g, f.name) for g in gains])
+        for f in dataclasses.fields(records[0]):
+            column = np.array([getattr(r, f.name) for r in records])
             values[f.name] = float(column[0]) if (column == column[0]).all() else column
-        return dataclasses.replace(gains[0], **values)
+        return dataclasses.replace(records[0], **values)
 
     presets = {**shared.params.presets, shared.preset: {axis: stacked(g) for axis, g in rows.items()}}
-    return dataclasses.replace(shared, params=dataclasses.replace(shared.params, presets=presets))
+    smc = stacked([s.params.smc for s in setups]) if shared.params.smc is not None else None
+    return dataclasses.replace(shared, params=dataclasses.replace(shared.params, presets=presets, smc=smc))
 
 
 def _loop(plant: BatchFeedDrive, controller, drive: Drive, sensor: Encoder, setup: Setup, disturbance: np.ndarray,

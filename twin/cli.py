@@ -241,3 +241,10 @@ def command_signals() -> Callable[[], None]:
     previous = signal.signal(signal.SIGTERM, raise_terminated)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     return lambda: signal.signal(signal.SIGTERM, previous)
+
+
+def leave_signals_to_the_parent() -> None:
+    """A process-pool worker's initializer: ignore Ctrl-C and SIGTERM (a terminal sends them to the
+    whole process group), so that the parent stops the pool and no run is cut off inside a worker."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)

@@ -17,22 +17,24 @@ All runs are independent and go to a pool of processes (one per core), with a pr
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import platform
-import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from tqdm import tqdm
 
+from control import DEFAULT_PARAMS_FILE
 from twin import figures
-from twin.cli import EXIT_SIGNAL, EXIT_USAGE, Parser, command_signals, integer, positive
+from twin.cli import EXIT_SIGNAL, EXIT_USAGE, Parser, command_signals, integer, leave_signals_to_the_parent, positive
 from twin.contour import contour_error_m, radial_error_m
 from twin.errors import SimulationError, TwinError
 from twin.paper import (
@@ -58,6 +60,10 @@ from twin.report import DOCS, markdown_table, provenance, write_report
 from twin.simulation import RunConfig, prepare, run
 from twin.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
 from twin.variants import MACHINE_MODEL, VARIANTS, variant_path
+
+CALIBRATED = {scenario: DEFAULT_PARAMS_FILE.parent / "calibrated" / f"table{n}_asmc.toml"
+              for scenario, n in (("paper-sim", 4), ("paper-experiment", 5))}
+"""The parameter files python -m twin.calibrate fitted on ASMC's rows of Tables 4 and 5 (shipped)."""
 
 SERIES_STEP = 5
 """Keep every 5th control period (1 kHz) of the series drawn in the figures."""
@@ -139,7 +145,7 @@ def run_jobs(jobs: Sequence[Job], processes: int, progress: bool = True) -> dict
                 out[job.key] = run_job(job)
                 bar.update()
             return out
-        with ProcessPoolExecutor(max_workers=processes, initializer=_leave_signals_to_the_parent) as pool:
+        with ProcessPoolExecutor(max_workers=processes, initializer=leave_signals_to_the_parent) as pool:
             futures = {pool.submit(run_job, job): job.key for job in jobs}
             try:
                 for future in as_completed(futures):
@@ -149,13 +155,6 @@ def run_jobs(jobs: Sequence[Job], processes: int, progress: bool = True) -> dict
                 pool.shutdown(wait=True, cancel_futures=True)
                 raise
     return out
-
-
-def _leave_signals_to_the_parent() -> None:
-    """Workers ignore Ctrl-C and SIGTERM (a terminal sends them to the whole process group): the
-    parent stops the pool, and a run is never cut off inside a worker."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def build_jobs(duration_s: float | None, seeds: int) -> list[Job]:
@@ -170,6 +169,13 @@ def build_jobs(duration_s: float | None, seeds: int) -> list[Job]:
              for c in FIG17_CONTROLLERS]
     jobs += [Job(("circle", sc, c), RunConfig(controller=c, scenario=sc, trajectory="circle", duration_s=d),
                  keep_series=c == "asmcu" and sc == "paper-sim") for sc in CIRCLE_SCENARIOS for c in SIM_CONTROLLERS]
+    if all(path.is_file() for path in CALIBRATED.values()):
+        sim, exp = CALIBRATED["paper-sim"], CALIBRATED["paper-experiment"]
+        jobs += [Job(("cal-table4", c), RunConfig(controller=c, params=sim, duration_s=d)) for c in SIM_CONTROLLERS]
+        jobs += [Job(("cal-table5", c, s), RunConfig(controller=c, scenario="paper-experiment", seed=s, params=exp,
+                                                   duration_s=d)) for c in EXPERIMENT_CONTROLLERS for s in range(seeds)]
+        jobs += [Job(("cal-fig17", c), RunConfig(controller=c, trajectory="high-speed", params=sim, duration_s=d))
+                 for c in FIG17_CONTROLLERS]
     jobs += [Job(("machine4", c), RunConfig(controller=c, model=MACHINE_MODEL, duration_s=d)) for c in SIM_CONTROLLERS]
     jobs += [Job(("machine5", c, s), RunConfig(controller=c, model=MACHINE_MODEL, scenario="paper-experiment", seed=s,
                                                 duration_s=d)) for c in EXPERIMENT_CONTROLLERS for s in range(seeds)]
@@ -214,6 +220,11 @@ class Results:
         self.variants = {(v, c): out["fig16", v, c] for v in VARIANTS for c in FIG16_CONTROLLERS}
         self.fast = {c: out["fig17", c] for c in FIG17_CONTROLLERS}
         self.circle = {(sc, c): out["circle", sc, c] for sc in CIRCLE_SCENARIOS for c in SIM_CONTROLLERS}
+        self.calibrated = (SimpleNamespace(
+            sim={c: out["cal-table4", c][0] for c in SIM_CONTROLLERS},
+            trials={c: [out["cal-table5", c, s][0] for s in range(seeds)] for c in EXPERIMENT_CONTROLLERS},
+            fast={c: out["cal-fig17", c] for c in FIG17_CONTROLLERS}) if ("cal-table4", "asmc") in out else None)
+        """Tables 4, 5 and Fig. 17 with the constants calibrated on ASMC (twin.calibrate), or None."""
         self.machine_sim = {c: out["machine4", c][0] for c in SIM_CONTROLLERS}
         self.machine_trials = {c: [out["machine5", c, s][0] for s in range(seeds)] for c in EXPERIMENT_CONTROLLERS}
 
@@ -602,7 +613,68 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
     ]
     for sc in CIRCLE_SCENARIOS:
         lines += [f"### {sc}", "", *circle_table(r, sc), "", img(f"circle-{sc}", f"circle, {sc}"), ""]
-    return lines + machine_lines(r, seeds)
+    return lines + calibrated_lines(r, seeds) + machine_lines(r, seeds)
+
+
+def _calibration(scenario: str) -> str:
+    """What the calibration of ``scenario``'s file fitted, from its report (PARAMS.json beside it)."""
+    path = CALIBRATED[scenario]
+    report = json.loads(path.with_suffix(".json").read_text())
+    fitted = ", ".join(f"{n} = {v:.4g} (shipped {report['base_constants'][n]:.4g})"
+                       for n, v in report["fitted_constants"].items())
+    hits = ", ".join(f"{k} {v * UM:.3g} um ({report['ratio_to_target'][k]:.2f} x the target)"
+                     for k, v in report["metrics"].items())
+    return (f"`{path.relative_to(DEFAULT_PARAMS_FILE.parent.parent)}`: {fitted}; J = {report['J']:.3g} after "
+            f"{len(report['evaluations'])} evaluations. ASMC then gives {hits}.")
+
+
+def calibrated_lines(r: Results, seeds: int) -> list[str]:
+    """Tables 4 and 5 and the claims with the open constants calibrated on ASMC alone."""
+    cal = r.calibrated
+    if cal is None:
+        return ["## Calibrated on ASMC", "", "The calibrated parameter files are missing (control/calibrated/); "
+                "`python -m twin.calibrate` writes them (docs/calibration.md).", ""]
+    mean_sum, max_sum = error("mean_abs_error_m"), error("max_abs_error_m")
+    t, d = cal.trials, r.trials
+    return [
+        "## Calibrated on ASMC",
+        "",
+        "The paper leaves the constants e_max, kbar, xi, eps, varpi and zeta open. `python -m twin.calibrate` "
+        "fits those of eq. (13) to the ASMC row alone, of Table 4 for the simulation and of Table 5 for the "
+        "experiment (docs/calibration.md); every other row is then a prediction of the same constants, never "
+        "fitted. The constants:",
+        "",
+        f"- simulation: {_calibration('paper-sim')}",
+        f"- experiment: {_calibration('paper-experiment')}",
+        "",
+        "### Table 4, calibrated on its ASMC row",
+        "",
+        *table4(cal.sim),
+        "",
+        *ratios(cal.sim),
+        "",
+        f"### Table 5, calibrated on its ASMC row ({seeds} trials)",
+        "",
+        *table5(t),
+        "",
+        *table5_ratios(t),
+        "",
+        "### The claims, calibrated",
+        "",
+        *claims_table(cal),
+        "",
+        "What the predictions show: with the calibrated constants, ASMCU's mean error in the experiment is "
+        f"{mean_sum(t['asmcu'][0]) / mean_sum(t['asmc'][0]):.2f} of ASMC's in trial 1 (default constants "
+        f"{mean_sum(d['asmcu'][0]) / mean_sum(d['asmc'][0]):.2f}; paper "
+        f"{_paper_sum(PAPER_TABLE5, 'asmcu', 'mean') / _paper_sum(PAPER_TABLE5, 'asmc', 'mean'):.2f}), its maximum "
+        f"{max_sum(t['asmcu'][0]) / max_sum(t['asmc'][0]):.2f} (default "
+        f"{max_sum(d['asmcu'][0]) / max_sum(d['asmc'][0]):.2f}; paper "
+        f"{_paper_sum(PAPER_TABLE5, 'asmcu', 'max') / _paper_sum(PAPER_TABLE5, 'asmc', 'max'):.2f}), both axes summed; "
+        "the claims table above says, claim by claim, whether the calibrated twin comes closer. The constants "
+        "fit ASMC's row only as far as its J says: where ASMC itself stays off its target, the predicted rows "
+        "inherit that.",
+        "",
+    ]
 
 
 PREVIOUS_TABLE4_UM = {"asmc": (1.121, 1.284, 0.731, 0.721), "asmcu": (1.067, 0.580, 0.075, 0.142)}

@@ -16,7 +16,7 @@ from control.open_loop import NAME as OPEN_LOOP
 from control.open_loop import open_loop
 from control.ops import SCALAR, ScalarOps
 from control.registry import gains_of
-from control.smc import SMCGains
+from control.smc import SMCConstants, SMCGains
 from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
 from twin.excitation import Excitation, load_excitation
@@ -31,12 +31,14 @@ from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.sensors import Encoder, Sensor
 from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
 from twin.variation import (
+    CONSTANT_PREFIX,
     DISTURBANCE,
     GAIN_PREFIX,
     PLANT_FACTORS,
     apply_plant_factors,
     check_values,
     gain_names,
+    scale_constants,
     scale_gains,
 )
 
@@ -171,9 +173,10 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
 
 def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
     """``setup`` (without a variation) with ``variation`` applied: twin.variation's plant factors on a
-    copy of its model, gain factors on its preset, the disturbance; checked (raises TwinError)."""
+    copy of its model, gain factors on its preset, constant factors on the open constants, the
+    disturbance; checked (raises TwinError)."""
     values = dict(variation)
-    check_values(values, gain_names(SMCGains))
+    check_values(values, gain_names(SMCGains), gain_names(SMCConstants))
     plant, params, disturbance = setup.plant, setup.params, setup.disturbance_N
     plant_factors = {k: v for k, v in values.items() if k in PLANT_FACTORS}
     if plant_factors:
@@ -191,6 +194,11 @@ def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
                                  f"{', '.join(GAIN_PREFIX + g for g in sorted(used))})")
         params = dataclasses.replace(params, presets={**params.presets, setup.preset: {
             axis: scale_gains(gains, values) for axis, gains in params.presets[setup.preset].items()}})
+    if any(k.startswith(CONSTANT_PREFIX) for k in values):
+        if not gains_of(setup.config.controller):
+            raise ParameterError("constant variations scale the sliding-mode controllers' open constants; "
+                                 f"the {setup.config.controller} has none")
+        params = dataclasses.replace(params, smc=scale_constants(params.smc, values))
     if DISTURBANCE in values:
         disturbance = (values[DISTURBANCE],) * len(AXES)
     check_feasible(setup.trajectory, plant.params, disturbance)

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from control import CONTROLLERS
-from control.smc import SMCGains
+from control.smc import SMCConstants, SMCGains
 from twin.batch import run_batch
 from twin.cli import (
     EXIT_RUN_FAILED,
@@ -43,7 +43,7 @@ from twin.cli import (
 from twin.errors import ParameterError, TwinError
 from twin.plant import AXES
 from twin.simulation import RunConfig
-from twin.variation import DISTURBANCE, GAIN_PREFIX, PLANT_FACTORS, check_values, gain_names
+from twin.variation import check_values, gain_names, variation_names
 
 AXIS_METRICS = ("max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
                 "table_mean_abs_error_m", "input_std_N", "max_abs_current_A")
@@ -86,7 +86,7 @@ def variation_spec(text: str) -> tuple[str, list[float] | tuple[float, float]]:
 
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m twin.sweep", description=__doc__.split("\n\n")[0])
-    names = [*PLANT_FACTORS, DISTURBANCE, *(GAIN_PREFIX + g for g in gain_names(SMCGains))]
+    names = variation_names(gain_names(SMCGains), gain_names(SMCConstants))
     p.add_argument("--vary", type=variation_spec, action="append", required=True, metavar="NAME=VALUES",
                    help=f"a variation and its values (repeat for more): {', '.join(names)}; "
                         "factors on the MJCF's or the preset's values, disturbance_N in N")
@@ -136,7 +136,7 @@ def variations(specs: list[tuple[str, object]], samples: int | None, seed: int) 
                 columns.append([values[i] for i in rng.integers(0, len(values), samples)])
         chosen = [tuple(zip(names, row)) for row in zip(*columns)]
     for variant in chosen:
-        check_values(dict(variant), gain_names(SMCGains))
+        check_values(dict(variant), gain_names(SMCGains), gain_names(SMCConstants))
     return chosen
 
 

@@ -34,6 +34,10 @@ DISTURBANCE = "disturbance_N"
 GAIN_PREFIX = "gain."
 """``gain.<name>`` scales one Table 2/3 gain of both axes (``gain.k``, ``gain.lambda``, ...)."""
 
+CONSTANT_PREFIX = "const."
+"""``const.<name>`` scales one of the sliding-mode controllers' open constants (``[smc]`` of params.toml:
+``const.eps``, ``const.xi``, ...), the same for every axis and both presets."""
+
 
 def _carriage_bodies(model: mujoco.MjModel) -> list[int]:
     return [int(model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, axis)]) for axis in AXES]
@@ -80,13 +84,18 @@ def apply_plant_factors(model: mujoco.MjModel, factors: Mapping[str, float]) -> 
     mujoco.mj_setConst(model, mujoco.MjData(model))
 
 
-def check_values(values: Mapping[str, float], gain_names: tuple[str, ...]) -> None:
+def variation_names(gain_names: tuple[str, ...], constant_names: tuple[str, ...]) -> list[str]:
+    """Every name a variation may have."""
+    return [*PLANT_FACTORS, DISTURBANCE, *(GAIN_PREFIX + g for g in gain_names),
+            *(CONSTANT_PREFIX + c for c in constant_names)]
+
+
+def check_values(values: Mapping[str, float], gain_names: tuple[str, ...],
+                 constant_names: tuple[str, ...] = ()) -> None:
     """Raise ParameterError for an unknown name or a factor that is not a positive finite number."""
     for name, value in values.items():
-        known = name in PLANT_FACTORS or name == DISTURBANCE or (
-            name.startswith(GAIN_PREFIX) and name[len(GAIN_PREFIX):] in gain_names)
-        if not known:
-            choices = [*PLANT_FACTORS, DISTURBANCE, *(GAIN_PREFIX + g for g in gain_names)]
+        if name not in variation_names(gain_names, constant_names):
+            choices = variation_names(gain_names, constant_names)
             raise ParameterError(f"unknown variation '{name}' (choose from {', '.join(choices)})")
         if not np.isfinite(value) or (name != DISTURBANCE and value <= 0.0):
             what = "a finite force in N" if name == DISTURBANCE else "a positive finite factor"
@@ -104,6 +113,13 @@ def scale_gains(gains, factors: Mapping[str, float]):
     return dataclasses.replace(gains, **changes)
 
 
+def scale_constants(constants, factors: Mapping[str, float]):
+    """The open constants (control.smc.SMCConstants) with the ``const.`` factors applied (floats or arrays)."""
+    changes = {name[len(CONSTANT_PREFIX):]: getattr(constants, name[len(CONSTANT_PREFIX):]) * value
+               for name, value in factors.items() if name.startswith(CONSTANT_PREFIX)}
+    return dataclasses.replace(constants, **changes)
+
+
 def gain_names(gains_type) -> tuple[str, ...]:
-    """The names users give the gains of a Table 2/3 row (its params.toml keys)."""
+    """The names users give the fields of a Table 2/3 row or of the open constants (their params.toml keys)."""
     return tuple(f.metadata.get("key", f.name) for f in dataclasses.fields(gains_type))

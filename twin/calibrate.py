@@ -262,6 +262,14 @@ def calibrated_params_text(base: Path, constants: dict[str, float], header: str)
     return header + "".join(lines)
 
 
+def _shown(path: Path) -> str:
+    """A path as the report records it: relative to the working directory when inside it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m twin.calibrate",
                description="Fit the sliding-mode controllers' open constants to a row of the paper and write "
@@ -304,11 +312,11 @@ def main(argv: list[str] | None = None) -> int:
         text = calibrated_params_text(base, fit["constants"], header)
         write_atomic(args.out, text)
         load_params(args.out)                                   # it loads as a parameter file
-        report = {"targets": {"path": str(targets.path), "controller": targets.controller,
+        report = {"targets": {"path": _shown(targets.path), "controller": targets.controller,
                               "scenario": targets.scenario, "seeds": targets.seeds,
                               "metrics": {f"{a}.{m}": v for (a, m), v in targets.metrics.items()},
                               "ranges": {n: list(r) for n, r in targets.ranges.items()}},
-                  "base_params": str(base), "calibrated_params": str(args.out),
+                  "base_params": _shown(base), "calibrated_params": _shown(args.out),
                   "base_constants": {n: getattr(base_constants, n) for n in targets.ranges},
                   "fitted_constants": fit["constants"], "J": fit["J"], "metrics": fit["metrics"],
                   "ratio_to_target": {k: v / targets.metrics[tuple(k.split("."))] for k, v in fit["metrics"].items()},

@@ -628,6 +628,11 @@ def _calibration(scenario: str) -> str:
             f"{len(report['evaluations'])} evaluations. ASMC then gives {hits}.")
 
 
+def per_axis_max(trials: Sequence[dict]) -> str:
+    """Each axis's max |e| [um], the mean over the trials."""
+    return ", ".join(f"{np.mean([t['axes'][a]['max_abs_error_m'] for t in trials]) * UM:.2f}" for a in AXES)
+
+
 def calibrated_lines(r: Results, seeds: int) -> list[str]:
     """Tables 4 and 5 and the claims with the open constants calibrated on ASMC alone."""
     cal = r.calibrated
@@ -669,10 +674,18 @@ def calibrated_lines(r: Results, seeds: int) -> list[str]:
         f"{_paper_sum(PAPER_TABLE5, 'asmcu', 'mean') / _paper_sum(PAPER_TABLE5, 'asmc', 'mean'):.2f}), its maximum "
         f"{max_sum(t['asmcu'][0]) / max_sum(t['asmc'][0]):.2f} (default "
         f"{max_sum(d['asmcu'][0]) / max_sum(d['asmc'][0]):.2f}; paper "
-        f"{_paper_sum(PAPER_TABLE5, 'asmcu', 'max') / _paper_sum(PAPER_TABLE5, 'asmc', 'max'):.2f}), both axes summed; "
-        "the claims table above says, claim by claim, whether the calibrated twin comes closer. The constants "
+        f"{_paper_sum(PAPER_TABLE5, 'asmcu', 'max') / _paper_sum(PAPER_TABLE5, 'asmc', 'max'):.2f}), both axes summed. "
+        f"The predicted maxima are {per_axis_max(t['asmcig'])} um for ASMCIG (paper "
+        f"{', '.join(f'{v * 1e3:g}' for v in PAPER_TABLE5['asmcig']['max'])} um), the same law as ASMC with a larger "
+        f"lambda, and {per_axis_max(t['asmcu'])} um for ASMCU (paper "
+        f"{', '.join(f'{v * 1e3:g}' for v in PAPER_TABLE5['asmcu']['max'])} um). The constants that make ASMC as "
+        "inaccurate as the paper's (a lowest gain varpi near 2 1/s lets its k_hat collapse) carry over to ASMCIG, "
+        "but ASMCU's compensator (eqs. 14-22) takes over what k_hat no longer does, and it stays near its default "
+        "accuracy. So the open constants explain ASMC's row and much of ASMCIG's, not the paper's ASMCU row: "
+        "errors that every controller of the paper shows need what the Table 1 plant lacks (the machine "
+        "model, docs/model.md, is the place to look), and the claims table above inherits that. The constants "
         "fit ASMC's row only as far as its J says: where ASMC itself stays off its target, the predicted rows "
-        "inherit that.",
+        "inherit that too.",
         "",
     ]
 

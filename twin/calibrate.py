@@ -43,19 +43,16 @@ from control.registry import gains_of
 from control.smc import SMCConstants
 from twin.batch import run_batch
 from twin.cli import (
-    EXIT_RUN_FAILED,
-    EXIT_SIGNAL,
-    EXIT_USAGE,
     Parser,
     check_distinct_outputs,
     check_output_path,
-    command_signals,
+    guarded,
     integer,
     leave_signals_to_the_parent,
     write_atomic,
     write_json_atomic,
 )
-from twin.errors import ParameterError, SimulationError, TwinError
+from twin.errors import ParameterError, SimulationError
 from twin.params import load_params
 from twin.plant import AXES
 from twin.scenarios import SCENARIOS
@@ -291,59 +288,46 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    return guarded(parser.prog, lambda: _calibrate_and_write(args), "; nothing written")
+
+
+def _calibrate_and_write(args: argparse.Namespace) -> int:
     base = args.params or DEFAULT_PARAMS_FILE
     report_path = args.out.with_suffix(".json")
     started = time.perf_counter()
-    restore_signals = command_signals()
-    try:
-        check_distinct_outputs({"--out": args.out, "--out (report)": report_path},
-                               {"TARGETS.toml": args.targets, "--params": base})
-        for path in (args.out, report_path):
-            check_output_path(path)
-        targets = load_targets(args.targets)
-        base_constants = load_params(base).smc
-        result = calibrate(targets, base, args.grid, args.max_evaluations,
-                           progress=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr)))
-        fit = result["fit"]
-        fitted = ", ".join(f"{n} = {v:.6g} (was {getattr(base_constants, n):.6g})" for n, v in fit["constants"].items())
-        header = (f"# Calibrated by `python -m twin.calibrate {args.targets.name}`: {fitted}"
-                  + f",\n# fitted to {targets.controller} in {targets.scenario} ({targets.seeds} seed(s)), "
-                  f"J = {fit['J']:.4g}. Everything else as {base.name}.\n\n")
-        text = calibrated_params_text(base, fit["constants"], header)
-        write_atomic(args.out, text)
-        load_params(args.out)                                   # it loads as a parameter file
-        report = {"targets": {"path": _shown(targets.path), "controller": targets.controller,
-                              "scenario": targets.scenario, "seeds": targets.seeds,
-                              "metrics": {f"{a}.{m}": v for (a, m), v in targets.metrics.items()},
-                              "ranges": {n: list(r) for n, r in targets.ranges.items()}},
-                  "base_params": _shown(base), "calibrated_params": _shown(args.out),
-                  "base_constants": {n: getattr(base_constants, n) for n in targets.ranges},
-                  "fitted_constants": fit["constants"], "J": fit["J"], "metrics": fit["metrics"],
-                  "ratio_to_target": {k: v / targets.metrics[tuple(k.split("."))] for k, v in fit["metrics"].items()},
-                  "grid_points": result["grid_points"], "evaluations": result["evaluations"],
-                  "wall_time_s": time.perf_counter() - started}
-        write_json_atomic(report_path, report)
-    except SimulationError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return EXIT_RUN_FAILED
-    except TwinError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt as exc:
-        name = getattr(exc, "signal_name", "SIGINT")
-        print(f"{parser.prog}: interrupted by {name}; nothing written", file=sys.stderr)
-        return EXIT_SIGNAL[name]
-    finally:
-        restore_signals()
+    check_distinct_outputs({"--out": args.out, "--out (report)": report_path},
+                           {"TARGETS.toml": args.targets, "--params": base})
+    for path in (args.out, report_path):
+        check_output_path(path)
+    targets = load_targets(args.targets)
+    base_constants = load_params(base).smc
+    result = calibrate(targets, base, args.grid, args.max_evaluations,
+                       progress=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr)))
+    fit = result["fit"]
+    fitted = ", ".join(f"{n} = {v:.6g} (was {getattr(base_constants, n):.6g})" for n, v in fit["constants"].items())
+    header = (f"# Calibrated by `python -m twin.calibrate {args.targets.name}`: {fitted}"
+              f",\n# fitted to {targets.controller} in {targets.scenario} ({targets.seeds} seed(s)), "
+              f"J = {fit['J']:.4g}. Everything else as {base.name}.\n\n")
+    write_atomic(args.out, calibrated_params_text(base, fit["constants"], header))
+    load_params(args.out)                                   # it loads as a parameter file
+    report = {"targets": {"path": _shown(targets.path), "controller": targets.controller,
+                          "scenario": targets.scenario, "seeds": targets.seeds,
+                          "metrics": {f"{a}.{m}": v for (a, m), v in targets.metrics.items()},
+                          "ranges": {n: list(r) for n, r in targets.ranges.items()}},
+              "base_params": _shown(base), "calibrated_params": _shown(args.out),
+              "base_constants": {n: getattr(base_constants, n) for n in targets.ranges},
+              "fitted_constants": fit["constants"], "J": fit["J"], "metrics": fit["metrics"],
+              "ratio_to_target": {k: v / targets.metrics[tuple(k.split("."))] for k, v in fit["metrics"].items()},
+              "grid_points": result["grid_points"], "evaluations": result["evaluations"],
+              "wall_time_s": time.perf_counter() - started}
+    write_json_atomic(report_path, report)
     print(", ".join(f"{n} = {v:.6g}" for n, v in fit["constants"].items()) + f"; J = {fit['J']:.4g} after "
           f"{len(result['evaluations'])} evaluations ({time.perf_counter() - started:.0f} s)")
     for key, value in fit["metrics"].items():
-        print(f"  {key:<28} {value * (1e6 if key.endswith('_m') else 1):>10.4g}   target "
-              f"{targets.metrics[tuple(key.split('.'))] * (1e6 if key.endswith('_m') else 1):.4g}"
-              f"{' um' if key.endswith('_m') else ''}")
+        scale, unit = (1e6, " um") if key.endswith("_m") else (1.0, "")
+        print(f"  {key:<28} {value * scale:>10.4g}   target {targets.metrics[tuple(key.split('.'))] * scale:.4g}{unit}")
     print(f"wrote {args.out} and {report_path}")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -8,13 +8,14 @@ import json
 import math
 import os
 import signal
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 from control.params import DEFAULT_PARAMS_FILE
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
-from twin.errors import Terminated, TwinError
+from twin.errors import SimulationError, Terminated, TwinError
 from twin.plant import AXES, DEFAULT_MODEL
 from twin.profiles import PROFILES
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
@@ -248,3 +249,25 @@ def leave_signals_to_the_parent() -> None:
     whole process group), so that the parent stops the pool and no run is cut off inside a worker."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def guarded(prog: str, body: Callable[[], int], interrupted: str = "") -> int:
+    """Run a command's ``body`` with the signals of :func:`command_signals`: a SimulationError is one line
+    and exit 1, any other TwinError one line and exit 2, Ctrl-C or SIGTERM one line (``interrupted`` added
+    to it) and exit 130 or 143; otherwise ``body``'s own exit status."""
+    restore_signals = command_signals()
+    try:
+        return body()
+    except SimulationError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except TwinError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt as exc:
+        name = getattr(exc, "signal_name", "SIGINT")
+        print(f"{prog}: interrupted by {name}{interrupted}", file=sys.stderr)
+        return EXIT_SIGNAL[name]
+    finally:
+        restore_signals()
+

@@ -46,12 +46,10 @@ from scipy.signal import find_peaks
 
 from twin.cli import (
     EXIT_RUN_FAILED,
-    EXIT_SIGNAL,
-    EXIT_USAGE,
     Parser,
     check_distinct_outputs,
     check_output_path,
-    command_signals,
+    guarded,
     integer,
     positive,
     seed,
@@ -598,45 +596,34 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    return guarded(parser.prog, lambda: _measure_and_write(parser.prog, args), "; nothing written")
+
+
+def _measure_and_write(prog: str, args: argparse.Namespace) -> int:
     axes = list(AXES) if args.axis == "both" else [args.axis]
     settings = Settings(args.amplitude, args.fmin, args.fmax, args.resolution, args.periods, args.settle,
                         args.drift_revs, args.seed)
     json_path, png_path = args.out / "frf.json", args.plot or args.out / "frf.png"
-    restore_signals = command_signals()
     started = time.perf_counter()
-    try:
-        if args.out.exists() and not args.out.is_dir():
-            raise TwinError(f"--out {args.out}: exists and is not a directory")
-        check_distinct_outputs({"--out (frf.json)": json_path, "--plot" if args.plot else "--out (frf.png)": png_path},
-                               {"--model": args.model})
-        for path in (json_path, png_path):
-            check_output_path(path)
-        report = measure(args.model, axes, settings)
-    except SimulationError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return EXIT_RUN_FAILED
-    except TwinError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt as exc:
-        name = getattr(exc, "signal_name", "SIGINT")
-        print(f"{parser.prog}: interrupted by {name}; nothing written", file=sys.stderr)
-        return EXIT_SIGNAL[name]
-    finally:
-        restore_signals()
+    if args.out.exists() and not args.out.is_dir():
+        raise TwinError(f"--out {args.out}: exists and is not a directory")
+    check_distinct_outputs({"--out (frf.json)": json_path, "--plot" if args.plot else "--out (frf.png)": png_path},
+                           {"--model": args.model})
+    for path in (json_path, png_path):
+        check_output_path(path)
+    report = measure(args.model, axes, settings)
     report["wall_time_s"] = time.perf_counter() - started
     try:
         write_json_atomic(json_path, report)
         write_atomic(png_path, plot_png(report))
     except OSError as exc:
-        print(f"{parser.prog}: error: cannot write {exc.filename or args.out} ({exc.strerror or exc})", file=sys.stderr)
+        print(f"{prog}: error: cannot write {exc.filename or args.out} ({exc.strerror or exc})", file=sys.stderr)
         return EXIT_RUN_FAILED
     print(summary(report))
     for warning in warnings_of(report):
-        print(f"{parser.prog}: warning: {warning}", file=sys.stderr)
+        print(f"{prog}: warning: {warning}", file=sys.stderr)
     print(f"wrote {json_path} and {png_path} ({time.perf_counter() - started:.1f} s)")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -35,18 +35,16 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from twin.cli import (
-    EXIT_SIGNAL,
-    EXIT_USAGE,
     Parser,
     check_distinct_outputs,
     check_output_path,
-    command_signals,
+    guarded,
     integer,
     positive,
     write_atomic,
     write_json_atomic,
 )
-from twin.errors import LogError, TwinError
+from twin.errors import LogError
 from twin.model_edit import check_fitted, fitted_xml
 from twin.params import load_params
 from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
@@ -346,42 +344,32 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    return guarded(parser.prog, lambda: _identify_and_write(args))
+
+
+def _identify_and_write(args: argparse.Namespace) -> int:
     report_path = args.report or args.out.with_suffix(".json")
-    restore_signals = command_signals()
-    try:
-        check_distinct_outputs({"--out": args.out, "--report": report_path},
-                               {"LOG.csv": args.log, "--model": args.model})
-        for path in (args.out, report_path):
-            check_output_path(path)
-        plant = FeedDrive(args.model)
-        log = load_log(args.log, plant)
-        fits = identify_log(log, plant, args.window_ms * 1e-3, args.seed)
-        values = fitted_values(fits, plant)
-        report = report_of(log, plant, fits, args.out, args.window_ms * 1e-3, load_params().plant)
-        header = (f"<!--\n  Fitted by python -m twin.identify to {log.path.name} (sha256 {log.sha256[:12]}) from "
-                  f"{plant.path.name}: the\n  lumped values per axis (Je [N s^2/m], Be [N s/m], L [N]) "
-                  + ", ".join(f"{a} {v[0]:.6g} / {v[1]:.6g} / {v[2]:.6g}" for a, v in
-                              zip(AXES, zip(values["Je"], values["Be"], values["L"])))
-                  + ".\n  Masses, inertias, damping and friction are the base model's scaled per axis, keeping its "
-                  "rotor/table split\n  (twin/model_edit.py); the report is "
-                  f"{report_path.name}. The base model's derivation comments are not repeated.\n-->\n")
-        text = fitted_xml(plant, values["Je"], values["Be"], values["L"], header)
-        write_atomic(args.out, text)
-        check_fitted(args.out, values["Je"], values["Be"], values["L"])
-        write_json_atomic(report_path, report)
-    except TwinError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt as exc:
-        name = getattr(exc, "signal_name", "SIGINT")
-        print(f"{parser.prog}: interrupted by {name}", file=sys.stderr)
-        return EXIT_SIGNAL[name]
-    finally:
-        restore_signals()
+    check_distinct_outputs({"--out": args.out, "--report": report_path}, {"LOG.csv": args.log, "--model": args.model})
+    for path in (args.out, report_path):
+        check_output_path(path)
+    plant = FeedDrive(args.model)
+    log = load_log(args.log, plant)
+    fits = identify_log(log, plant, args.window_ms * 1e-3, args.seed)
+    values = fitted_values(fits, plant)
+    report = report_of(log, plant, fits, args.out, args.window_ms * 1e-3, load_params().plant)
+    header = (f"<!--\n  Fitted by python -m twin.identify to {log.path.name} (sha256 {log.sha256[:12]}) from "
+              f"{plant.path.name}: the\n  lumped values per axis (Je [N s^2/m], Be [N s/m], L [N]) "
+              + ", ".join(f"{a} {v[0]:.6g} / {v[1]:.6g} / {v[2]:.6g}" for a, v in
+                          zip(AXES, zip(values["Je"], values["Be"], values["L"])))
+              + ".\n  Masses, inertias, damping and friction are the base model's scaled per axis, keeping its "
+              "rotor/table split\n  (twin/model_edit.py); the report is "
+              f"{report_path.name}. The base model's derivation comments are not repeated.\n-->\n")
+    write_atomic(args.out, fitted_xml(plant, values["Je"], values["Be"], values["L"], header))
+    check_fitted(args.out, values["Je"], values["Be"], values["L"])
+    write_json_atomic(report_path, report)
     print(report_text(report))
     print(f"wrote {args.out} and {report_path}")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

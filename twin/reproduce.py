@@ -34,7 +34,7 @@ from tqdm import tqdm
 
 from control import DEFAULT_PARAMS_FILE
 from twin import figures
-from twin.cli import EXIT_SIGNAL, EXIT_USAGE, Parser, command_signals, integer, leave_signals_to_the_parent, positive
+from twin.cli import Parser, guarded, integer, leave_signals_to_the_parent, positive
 from twin.contour import contour_error_m, radial_error_m
 from twin.errors import SimulationError, TwinError
 from twin.paper import (
@@ -781,14 +781,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    restore_signals = command_signals()
-    try:
-        return _reproduce(parser, args, argv)
-    finally:
-        restore_signals()
+    return guarded(parser.prog, lambda: _reproduce(args, argv), "; nothing written")
 
 
-def _reproduce(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None) -> int:
+def _reproduce(args: argparse.Namespace, argv: list[str] | None) -> int:
+    """The runs, the figures and the report (a diverged run is a SimulationError: exit 1)."""
     start = time.perf_counter()
     command = " ".join(["python -m twin.reproduce", *(sys.argv[1:] if argv is None else argv)])
     try:
@@ -802,18 +799,9 @@ def _reproduce(parser: argparse.ArgumentParser, args: argparse.Namespace, argv: 
         figs = draw_figures(results, args.out / "figures")
         lines = report_lines(results, figs, args.out, command, time.perf_counter() - start, args.seeds)
         write_report(args.out / "results.md", lines)
-    except TwinError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
     except OSError as exc:
-        print(f"{parser.prog}: error: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt as exc:
-        name = getattr(exc, "signal_name", "SIGINT")
-        print(f"{parser.prog}: interrupted by {name}; nothing written", file=sys.stderr)
-        return EXIT_SIGNAL[name]
+        raise TwinError(f"{exc.filename or args.out}: {exc.strerror or exc}") from None
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -27,6 +27,7 @@ import argparse
 import hashlib
 import math
 import sys
+import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -364,8 +365,13 @@ def _identify_and_write(args: argparse.Namespace) -> int:
               + ".\n  Masses, inertias, damping and friction are the base model's scaled per axis, keeping its "
               "rotor/table split\n  (twin/model_edit.py); the report is "
               f"{report_path.name}. The base model's derivation comments are not repeated.\n-->\n")
-    write_atomic(args.out, fitted_xml(plant, values["Je"], values["Be"], values["L"], header))
-    check_fitted(args.out, values["Je"], values["Be"], values["L"])
+    text = fitted_xml(plant, values["Je"], values["Be"], values["L"], header)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=args.out.parent, prefix=".fitted.") as tmp:   # beside it: assets resolve
+        trial = Path(tmp) / "model.xml"
+        trial.write_text(text)
+        check_fitted(trial, values["Je"], values["Be"], values["L"])                   # before anything is written
+    write_atomic(args.out, text)
     write_json_atomic(report_path, report)
     print(report_text(report))
     print(f"wrote {args.out} and {report_path}")

@@ -51,6 +51,8 @@
   friction rows on one rigid body would be statically indeterminate) and reads velocities
   below 1 pm/s, NoSlip's round-off, as 0. solreffriction and solimpfriction stiffen the main
   solve's friction as well.
+  solreflimit and solimplimit make the joint ranges hard end stops: at the drive's peak force a
+  carriage stops 0.1 mm beyond its range (the default soft limit let it go 13-18 mm further).
   Gravity is along -z, normal to both slides, so it does no work on the axes.
 
   To study a plant change, edit a mass, damping, frictionloss or gear here and rerun
@@ -86,7 +88,8 @@
     <!-- Visual-only geometry: no collisions, no mass (every body has an explicit inertial). -->
     <geom contype="0" conaffinity="0" density="0" group="1"/>
     <default class="slide">
-      <joint type="slide" solreffriction="0.0002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2"/>
+      <joint type="slide" solreffriction="0.0002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2"
+             solreflimit="0.0002 1" solimplimit="0.9999 0.9999 0.001 0.5 2"/>
     </default>
     <default class="rotor">
       <joint type="hinge" solreffriction="0.0002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2"/>

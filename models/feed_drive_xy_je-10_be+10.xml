@@ -32,7 +32,7 @@
     <!-- Visual-only geometry: no collisions, no mass (every body has an explicit inertial). -->
     <geom contype="0" conaffinity="0" density="0" group="1" />
     <default class="slide">
-      <joint type="slide" solreffriction="0.0002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2" />
+      <joint type="slide" solreffriction="0.0002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2" solreflimit="0.0002 1" solimplimit="0.9999 0.9999 0.001 0.5 2" />
     </default>
     <default class="rotor">
       <joint type="hinge" solreffriction="0.0002 1" solimpfriction="0.9999 0.9999 0.001 0.5 2" />

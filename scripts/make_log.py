@@ -11,14 +11,18 @@ as a drive records them. Columns t,x1,x2,i1,i2 (s, m, A), one row per control pe
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from twin.cli import check_distinct_outputs, check_output_path
+from twin.errors import TwinError
 from twin.identify import default_excitation
 from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
+from twin.profiles import PROFILES
 from twin.recorder import MemorySink
 from twin.simulation import RunConfig, prepare, run
 
@@ -50,7 +54,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--profile", default="realistic", help="ideal or realistic (default)")
     args = p.parse_args(argv)
-    print(f"wrote {make_log(args.model, args.out, args.duration, args.seed, args.profile)}")
+    if not (math.isfinite(args.duration) and 0.0 < args.duration <= 3600.0):
+        p.error(f"--duration must be between 0 and 3600 s, got {args.duration:g}")
+    if args.profile not in PROFILES:
+        p.error(f"--profile must be one of {', '.join(PROFILES)}, got {args.profile!r}")
+    try:
+        check_distinct_outputs({"--out": args.out}, {"--model": args.model})
+        check_output_path(args.out)
+        print(f"wrote {make_log(args.model, args.out, args.duration, args.seed, args.profile)}")
+    except TwinError as exc:
+        print(f"make_log.py: error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

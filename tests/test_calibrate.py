@@ -104,3 +104,20 @@ def test_batched_constant_variations_equal_single_runs():
     for config, (result, report) in zip(configs, batched):
         assert result.status == "ok"
         assert report == run(prepare(config))[1]
+
+
+def test_ctrl_c_stops_the_search_and_its_workers(tmp_path):
+    """SIGINT mid-search: exit 130 within seconds, one line, nothing written, no worker left behind."""
+    import signal
+    import time
+    out = tmp_path / "p.toml"
+    proc = subprocess.Popen([sys.executable, "-m", "twin.calibrate", str(TARGETS_DIR / "table5_asmc.toml"),
+                             "--out", str(out), "--quiet"], cwd=REPO, stderr=subprocess.PIPE, text=True)
+    time.sleep(5.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and "interrupted by SIGINT" in err
+    assert not out.exists() and not out.with_suffix(".json").exists()
+    time.sleep(0.5)
+    left = subprocess.run(["pgrep", "-f", str(out)], capture_output=True, text=True)   # forked workers: same cmdline
+    assert left.stdout.strip() == "", f"workers left: {left.stdout}"

@@ -200,3 +200,13 @@ def test_an_open_loop_move_beyond_the_following_error_bound_runs_on(tmp_path):
     result, report = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path)))
     assert result.status == "ok", result.message
     assert report["axes"]["x1"]["max_abs_error_m"] > 0.05
+
+
+def test_the_end_stops_hold_the_carriages(tmp_path):
+    """Full current into the end of travel: the carriages stop at their joint ranges (within 0.2 mm)."""
+    path = _write(tmp_path, "t,i1,i2\n0,9.99,9.99\n1.5,9.99,9.99\n")
+    sink = MemorySink()
+    result, _ = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path)), [sink])
+    assert result.status == "ok"
+    for axis, stop in (("x1", 0.2), ("x2", 0.15)):
+        assert stop < np.abs(sink[f"{axis}/table/pos_m"]).max() < stop + 2e-4

@@ -113,6 +113,7 @@ def _bad_logs():
     yield "positions in mm", _log_text(t, x1 * 1e3 * 10, x2, i1, i2), "are the positions in m"
     yield "currents in mA", _log_text(t, x1, x2, i1 * 1e3, i2), "are the currents in A"
     yield "columns", _log_text(t, x1, x2, i1, i2).replace("t,x1,x2,i1,i2", "t,x1,x2,i1,u2", 1), "a log has exactly"
+    yield "no current", _log_text(t, x1, x2, 0 * i1, i2), "i1 is zero throughout"
 
 
 @pytest.mark.parametrize(("name", "text", "message"), list(_bad_logs()), ids=[b[0] for b in _bad_logs()])
@@ -143,3 +144,42 @@ def test_load_log_refuses_a_gap(tmp_path):
     path.write_text(_log_text(t[keep], x1[keep], x2[keep], i1[keep], i2[keep]))
     with pytest.raises(LogError, match=r"a gap of 10\.2 ms"):
         load_log(path, FeedDrive())
+
+
+def test_a_reversed_sign_is_named(tmp_path):
+    """A current logged with the wrong sign gives a negative Je and Be: the tool says so, exit 2, nothing written."""
+    log = make_log.make_log(DEFAULT_MODEL, tmp_path / "log.csv", duration_s=2.0)
+    text = log.read_text().splitlines()
+    flipped = [text[0]] + [",".join([*r.split(",")[:3], str(-float(r.split(",")[3])), r.split(",")[4]])
+                           for r in text[1:]]
+    log.write_text("\n".join(flipped) + "\n")
+    out = tmp_path / "fitted.xml"
+    proc = _cli(str(log), "--out", str(out))
+    assert proc.returncode == 2 and "sign of the current or of the position reversed" in proc.stderr, proc.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("window_ms", ["0.1", "1000", "1e9"])
+def test_a_window_outside_the_log_is_refused(tmp_path, window_ms):
+    log = tmp_path / "log.csv"
+    log.write_text(_log_text(*_good()))
+    proc = _cli(str(log), "--out", str(tmp_path / "f.xml"), "--window-ms", window_ms)
+    assert proc.returncode == 2 and "samples" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_fifo_is_refused(tmp_path):
+    import os
+    fifo = tmp_path / "log.csv"
+    os.mkfifo(fifo)
+    proc = _cli(str(fifo), "--out", str(tmp_path / "f.xml"))
+    assert proc.returncode == 2 and "not a regular file" in proc.stderr
+
+
+def test_make_log_refuses_to_overwrite_the_model_and_bad_options(tmp_path):
+    import subprocess
+    import sys
+    script = str(REPO / "scripts" / "make_log.py")
+    for args in (["--out", str(DEFAULT_MODEL)], ["--out", str(tmp_path / "l.csv"), "--duration", "0"],
+                 ["--out", str(tmp_path / "l.csv"), "--profile", "foo"]):
+        proc = subprocess.run([sys.executable, script, *args], capture_output=True, text=True, cwd=REPO, timeout=60)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr

@@ -205,7 +205,11 @@ def calibrate(targets: Targets, params: Path, grid: int = 5, max_evaluations: in
         try:
             return _search(Objective(targets, params, pool), targets, grid, max_evaluations, progress)
         except KeyboardInterrupt:
-            pool.shutdown(wait=True, cancel_futures=True)
+            # Nothing of an interrupted search is kept: stop the workers now (they ignore SIGINT and
+            # SIGTERM, and one blocked on sending a result the parent no longer reads would hang the exit).
+            for worker in list(getattr(pool, "_processes", {}).values()):
+                worker.kill()
+            pool.shutdown(wait=False, cancel_futures=True)
             raise
 
 

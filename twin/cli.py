@@ -258,6 +258,9 @@ def guarded(prog: str, body: Callable[[], int], interrupted: str = "") -> int:
     restore_signals = command_signals()
     try:
         return body()
+    except BrokenPipeError:           # the reader of stdout left (| head): the work is done, not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except SimulationError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_RUN_FAILED

@@ -29,6 +29,9 @@ from twin.errors import ExcitationError
 from twin.plant import AXES, CONTROL_PERIOD_S
 from twin.trajectory import check_times, parse_csv_rows
 
+MAX_EXCITATION_S = 3600.0
+"""Longest excitation [s]: an hour of 5 kHz periods is 18 million rows of currents held in memory."""
+
 CURRENT_COLUMNS = tuple(f"i{k + 1}" for k in range(len(AXES)))
 """The current columns, one per axis in axis order (``i1`` drives ``x1``)."""
 COLUMNS = ("t", *CURRENT_COLUMNS)
@@ -84,6 +87,9 @@ def load_excitation(path: str | Path, current_limits_A: Sequence[float]) -> Exci
     col = {name: data[:, i] for i, name in enumerate(header)}
     t = col["t"]
     check_times(path, t, lines, ExcitationError)
+    if t[-1] > MAX_EXCITATION_S:
+        raise ExcitationError(f"{path}: the excitation lasts {t[-1]:g} s; at most {MAX_EXCITATION_S:g} s "
+                              "(is the time in seconds?)")
     currents = np.column_stack([col[name] for name in CURRENT_COLUMNS])
     for k, (name, limit) in enumerate(zip(CURRENT_COLUMNS, current_limits_A)):
         over = np.abs(currents[:, k]) > limit

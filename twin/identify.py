@@ -118,6 +118,8 @@ RATE_RANGE_HZ = (900.0, 11000.0)
 """Sampling rates accepted (1-10 kHz, as drives record); outside it the time is probably not in s."""
 WINDOW_S = 0.01
 """Savitzky-Golay window [s]: 10 ms, 51 samples at 5 kHz (velocity noise of a 76 nm quantisation ~ 20 um/s)."""
+MIN_WINDOW_SAMPLES = 7
+"""The Savitzky-Golay cubic needs a few samples more than its four coefficients."""
 BLOCK_S = 0.1
 """Bootstrap block length [s], many filter windows long."""
 BOOTSTRAP_SAMPLES = 200
@@ -149,6 +151,8 @@ class DriveLog:
 def load_log(path: str | Path, plant: FeedDrive) -> DriveLog:
     """Read and check a log ``t,x1,x2,i1,i2`` (raises LogError with one line)."""
     path = Path(path)
+    if path.exists() and not path.is_file():
+        raise LogError(f"{path}: not a regular file (a log is a CSV file)")
     header, data, lines = parse_csv_rows(path, "log", ",".join(LOG_COLUMNS), LogError)
     if sorted(header) != sorted(LOG_COLUMNS):
         raise LogError(f"{path}: columns {','.join(header)}; a log has exactly {','.join(LOG_COLUMNS)} "
@@ -175,6 +179,8 @@ def load_log(path: str | Path, plant: FeedDrive) -> DriveLog:
             raise LogError(f"{path}: x{k + 1} spans {span:.4g}, more than the travel of "
                            f"{p.travel_m[1] - p.travel_m[0]:g} m (are the positions in m?)")
         biggest = float(np.abs(current[:, k]).max())
+        if biggest == 0.0:
+            raise LogError(f"{path}: i{k + 1} is zero throughout: the log has no current to fit the axis against")
         if biggest > p.current_limit_A * (1.0 + 1e-6):
             raise LogError(f"{path}: i{k + 1} reaches {biggest:.4g}, beyond the drive's limit of "
                            f"{p.current_limit_A:g} A (are the currents in A?)")
@@ -209,7 +215,10 @@ class AxisFit:
 def derivatives(t_s: np.ndarray, pos_m: np.ndarray, window_s: float) -> tuple[np.ndarray, np.ndarray, int]:
     """Velocity [m/s] and acceleration [m/s^2] by a Savitzky-Golay cubic over ``window_s``; the window [samples]."""
     dt = float(np.median(np.diff(t_s)))
-    window = max(7, 2 * round(window_s / dt / 2) + 1)
+    window = 2 * round(window_s / dt / 2) + 1
+    if not MIN_WINDOW_SAMPLES <= window <= len(t_s) // 10:
+        raise LogError(f"a window of {window_s * 1e3:.4g} ms is {window} samples at {1 / dt:.4g} Hz; it must be "
+                       f"{MIN_WINDOW_SAMPLES} to {len(t_s) // 10} samples (a tenth of the log)")
     return (savgol_filter(pos_m, window, 3, deriv=1, delta=dt), savgol_filter(pos_m, window, 3, deriv=2, delta=dt),
             window)
 
@@ -233,6 +242,9 @@ def fit_axis(t_s: np.ndarray, pos_m: np.ndarray, force_N: np.ndarray, window_s: 
     values, *_ = np.linalg.lstsq(X, y, rcond=None)
     residual = y - X @ values
     half = np.maximum(_ols_half_width(X, residual, window), _bootstrap_half_width(X, y, keep, t_s, window, seed))
+    if all(values[k] + half[k] < 0.0 for k in (0, 1)):      # Je and Be surely negative: a sign, not the excitation
+        raise LogError(f"{where}: the fit gives a negative inertia and damping (Je {values[0]:.4g} N s^2/m, Be "
+                       f"{values[1]:.4g} N s/m): is the sign of the current or of the position reversed?")
     names = PARAMETERS
     return AxisFit(values={n: float(x) for n, x in zip(names, values)},
                    ci95={n: (float(x - h), float(x + h)) for n, x, h in zip(names, values, half)},

@@ -39,6 +39,10 @@ def _writer(setup, options: RecordingOptions, controller_signals, params_text: s
     """The writer process: build the recorders, then serve the loop's calls until ``close``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # The writer only reads the tasks: close its inherited copy of the pipe's write end, so that a
+    # block half-sent when the simulation's process is killed ends in EOF, not in a read that waits
+    # forever for the rest (seen: 1 run in 5 of tests/test_recordings.py's SIGKILL test).
+    tasks._writer.close()
     errors: list[str] = []
     try:
         _serve(setup, options, controller_signals, params_text, tasks, errors)
@@ -70,6 +74,8 @@ def _serve(setup, options: RecordingOptions, controller_signals, params_text: st
             if os.getppid() != parent:          # the simulation's process is gone
                 break
             continue
+        except (EOFError, OSError):             # it died while sending a block: what came is written
+            break
         if kind == "close":
             status = args[0]
             break

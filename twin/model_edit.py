@@ -28,6 +28,7 @@ import numpy as np
 
 from twin.errors import ModelError
 from twin.plant import AXES, FeedDrive, load_model, passive_elements
+from twin.variants import scaled_numbers
 
 LUGRE_ATTRIBUTE_LEVELS = (2, 3)
 """Where the Coulomb and static levels stand in a dcmotor's ``lugre="sigma0 sigma1 Fc Fs vs"``."""
@@ -79,10 +80,6 @@ def scale_factors(plant: FeedDrive, Je: Sequence[float], Be: Sequence[float], L:
     return {"Je": [float(f) for f in je_factor], "Be": be_factor, "L": l_factor}
 
 
-def _scaled(values: str, factor: float) -> str:
-    return " ".join(repr(float(v) * factor) for v in values.split())
-
-
 def _named(root: ET.Element, tag: str, name: str) -> ET.Element:
     for element in root.iter(tag):
         if element.get("name") == name:
@@ -105,7 +102,7 @@ def fitted_xml(plant: FeedDrive, Je: Sequence[float], Be: Sequence[float], L: Se
             raise ModelError(f"body '{name}' has no <inertial>: give it one to fit its mass")
         for attr in ("mass", "diaginertia", "fullinertia"):
             if attr in inertial.attrib:
-                inertial.set(attr, _scaled(inertial.get(attr), factors["Je"][axis]))
+                inertial.set(attr, scaled_numbers(inertial.get(attr), factors["Je"][axis]))
     for k, joints in enumerate(AXIS_JOINTS):
         for name in joints:
             joint, dof = _named(root, "joint", name), m.joint(name).dofadr[0]

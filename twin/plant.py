@@ -390,6 +390,7 @@ class FeedDrive:
         mujoco.mj_forward(m, d)
         mass = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, mass)
+        passive = passive_elements(m)
         params = []
         for name, ix in zip(AXES, self._index):
             w = np.zeros(m.nv)
@@ -400,7 +401,7 @@ class FeedDrive:
             travel = tuple(m.jnt_range[slide]) if m.jnt_limited[slide] else (-math.inf, math.inf)
             kt = float(m.actuator_gear[ix.actuator, 0])
             lugre_N = sum(abs(m.actuator_gear[m.actuator(e.name).id, 0] * w[m.jnt_dofadr[m.joint(e.joint).id]])
-                          * e.lugre[2] for e in passive_elements(m) if e.axis == name and e.lugre)
+                          * e.lugre[2] for e in passive if e.axis == name and e.lugre)
             params.append(AxisParams(
                 name=name, lead_m=ix.lead_m,
                 Je=float(w @ mass @ w),

@@ -93,9 +93,9 @@ def variation_names(gain_names: tuple[str, ...], constant_names: tuple[str, ...]
 def check_values(values: Mapping[str, float], gain_names: tuple[str, ...],
                  constant_names: tuple[str, ...] = ()) -> None:
     """Raise ParameterError for an unknown name or a factor that is not a positive finite number."""
+    choices = variation_names(gain_names, constant_names)
     for name, value in values.items():
-        if name not in variation_names(gain_names, constant_names):
-            choices = variation_names(gain_names, constant_names)
+        if name not in choices:
             raise ParameterError(f"unknown variation '{name}' (choose from {', '.join(choices)})")
         if not np.isfinite(value) or (name != DISTURBANCE and value <= 0.0):
             what = "a finite force in N" if name == DISTURBANCE else "a positive finite factor"

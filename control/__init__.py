@@ -1,6 +1,6 @@
 """Control laws of the feed-drive twin. Nothing here imports the simulator."""
 
-from control.base import AxisController, Controller, NominalAxis
+from control.base import AxisController, CompiledAxis, CompiledController, CompiledLaw, Controller, NominalAxis
 from control.cascade import CascadeAxis, CascadeGains, CascadeTuning
 from control.open_loop import OpenLoopAxis
 from control.params import DEFAULT_PARAMS_FILE, ControlParams
@@ -16,6 +16,9 @@ __all__ = [
     "CascadeAxis",
     "CascadeGains",
     "CascadeTuning",
+    "CompiledAxis",
+    "CompiledController",
+    "CompiledLaw",
     "ControlParams",
     "Controller",
     "NominalAxis",

@@ -7,10 +7,11 @@ stays at the smallest value that holds the required accuracy.
 
 from __future__ import annotations
 
-from control.ops import SCALAR
+from control.jit import jit, sign
 
 
-def adaptive_gain_rate(k_hat, s_bar, xi, eps, varpi, zeta, ops=SCALAR):
+@jit
+def adaptive_gain_rate(k_hat, s_bar, xi, eps, varpi, zeta):
     """Eq. (13): dk_hat/dt [1/s^2].
 
     Args:
@@ -21,15 +22,15 @@ def adaptive_gain_rate(k_hat, s_bar, xi, eps, varpi, zeta, ops=SCALAR):
         varpi: lowest gain [1/s].
         zeta: rate at which a gain at or below varpi grows back [1/s^2].
     """
-    s_abs = ops.abs(s_bar)
-    return ops.where(k_hat > varpi, xi * s_abs * ops.sign(s_abs - eps), zeta)   # eq. (13)
+    return xi * abs(s_bar) * sign(abs(s_bar) - eps) if k_hat > varpi else zeta   # eq. (13)
 
 
-def adaptive_gain_step(k_hat, s_bar, period_s, xi, eps, varpi, zeta, ops=SCALAR):
+@jit
+def adaptive_gain_step(k_hat, s_bar, period_s, xi, eps, varpi, zeta):
     """Eq. (13) integrated over one control period (forward Euler).
 
     In continuous time k_hat cannot fall below varpi (at varpi its rate becomes zeta > 0); the
     discrete step keeps that invariant by not stepping below varpi.
     """
-    stepped = k_hat + period_s * adaptive_gain_rate(k_hat, s_bar, xi, eps, varpi, zeta, ops)
-    return ops.where(k_hat > varpi, ops.maximum(stepped, varpi), stepped)
+    stepped = k_hat + period_s * adaptive_gain_rate(k_hat, s_bar, xi, eps, varpi, zeta)
+    return (stepped if stepped > varpi else varpi) if k_hat > varpi else stepped

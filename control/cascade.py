@@ -30,8 +30,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from control.base import AxisController, NominalAxis
-from control.ops import SCALAR, ScalarOps
+import numpy as np
+
+from control.base import CompiledAxis, CompiledLaw, NominalAxis
+from control.jit import clip, jit
 
 
 @dataclass(frozen=True)
@@ -79,7 +81,30 @@ class CascadeGains:
                    v_eps=tuning.friction_ff_velocity_m_s)
 
 
-class CascadeAxis(AxisController):
+CASCADE_GAINS = np.dtype([("Kv", "f8"), ("Kp", "f8"), ("Ki", "f8"), ("Tt", "f8"), ("v_eps", "f8"),
+                          ("Je", "f8"), ("Be", "f8"), ("L", "f8"), ("period_s", "f8"), ("u_max", "f8")])
+"""One axis's constants: the loop gains, Table 1, T and the drive's force limit u_max [N]."""
+CASCADE_STATE = np.dtype([("integral", "f8")])
+
+
+@jit
+def cascade_step(g, st, data, x_r, v_r, a_r, x, v, out):
+    """One period of the cascade on one axis (the CompiledLaw step; the module docstring's equations)."""
+    vel_cmd = v_r + g.Kv * (x_r - x)
+    friction_dir = clip(v_r / g.v_eps, -1.0, 1.0)
+    feedforward = g.Je * a_r + g.Be * v_r + g.L * friction_dir
+    vel_error = vel_cmd - v
+    u_lin = g.Kp * vel_error + st.integral + feedforward
+    u = clip(u_lin, -g.u_max, g.u_max)
+    st.integral += g.period_s * (g.Ki * vel_error + (u - u_lin) / g.Tt)
+    out[0], out[1], out[2] = vel_cmd, feedforward, st.integral
+    return u
+
+
+CASCADE = CompiledLaw("cascade", cascade_step, CASCADE_GAINS, CASCADE_STATE)
+
+
+class CascadeAxis(CompiledAxis):
     """P-PI cascade with feedforward and back-calculation anti-windup, one axis.
 
     Args:
@@ -87,36 +112,10 @@ class CascadeAxis(AxisController):
         gains: loop gains (see :meth:`CascadeGains.tuned`).
         period_s: control period T [s].
         force_limit_N: |u| the drive can deliver [N]; the integral stops winding beyond it.
-        ops: ``SCALAR`` for one simulation, ``ARRAY`` for a batch (see control.ops).
     """
 
-    signal_names = ("vel_cmd_m_s", "feedforward_N", "integral_N")
-
-    def __init__(self, nominal: NominalAxis, gains: CascadeGains, period_s: float, force_limit_N: float,
-                 ops: ScalarOps = SCALAR):
-        self.nominal = nominal
-        self.gains = gains
-        self.period_s = period_s
-        self.force_limit_N = force_limit_N
-        self.ops = ops
-        self.reset()
-
-    def reset(self) -> None:
-        self._integral = 0.0
-        self._vel_cmd = 0.0
-        self._feedforward = 0.0
-
-    def update(self, x_r: float, v_r: float, a_r: float, x: float, v: float) -> float:
-        g, n, u_max, clip = self.gains, self.nominal, self.force_limit_N, self.ops.clip
-        vel_cmd = v_r + g.Kv * (x_r - x)
-        friction_dir = clip(v_r / g.v_eps, -1.0, 1.0)
-        feedforward = n.Je * a_r + n.Be * v_r + n.L * friction_dir
-        vel_error = vel_cmd - v
-        u_lin = g.Kp * vel_error + self._integral + feedforward
-        u = clip(u_lin, -u_max, u_max)
-        self._integral += self.period_s * (g.Ki * vel_error + (u - u_lin) / g.Tt)
-        self._vel_cmd, self._feedforward = vel_cmd, feedforward
-        return u
-
-    def signals(self) -> tuple[float, ...]:
-        return (self._vel_cmd, self._feedforward, self._integral)
+    def __init__(self, nominal: NominalAxis, gains: CascadeGains, period_s: float, force_limit_N: float):
+        values = dict(Kv=gains.Kv, Kp=gains.Kp, Ki=gains.Ki, Tt=gains.Tt, v_eps=gains.v_eps, Je=nominal.Je,
+                      Be=nominal.Be, L=nominal.L, period_s=period_s, u_max=force_limit_N)
+        super().__init__(CASCADE, values, dict(integral=0.0), ("vel_cmd_m_s", "feedforward_N", "integral_N"))
+        self.nominal, self.cascade_gains = nominal, gains

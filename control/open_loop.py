@@ -12,7 +12,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from control.base import AxisController, Controller, NominalAxis
+import numpy as np
+
+from control.base import CompiledAxis, CompiledController, CompiledLaw, NominalAxis
+from control.jit import jit
 
 NAME = "open-loop"
 """The name users select it by."""
@@ -20,48 +23,53 @@ TIME_TOLERANCE_PERIODS = 1e-6
 """A row reaches period k when its time is at most k*T + 1e-6*T."""
 
 
-class OpenLoopAxis(AxisController):
+OPEN_LOOP_GAINS = np.dtype([("Kmu", "f8"), ("period_s", "f8"), ("column", "i8")])
+"""One axis's constants: the nominal Kmu [N/A], T, and the column of its current in the profile table."""
+OPEN_LOOP_STATE = np.dtype([("k", "i8"), ("row", "i8")])
+"""The period counter and the profile row in force."""
+
+
+@jit
+def open_loop_step(g, st, data, x_r, v_r, a_r, x, v, out):
+    """One period of the open loop on one axis: ``data`` is the profile, column 0 the times [s]."""
+    now = (st.k + TIME_TOLERANCE_PERIODS) * g.period_s
+    row = st.row
+    while row + 1 < data.shape[0] and data[row + 1, 0] <= now:
+        row += 1
+    st.row = row
+    st.k += 1
+    out[0] = data[row, g.column]
+    return g.Kmu * data[row, g.column]
+
+
+OPEN_LOOP_LAW = CompiledLaw(NAME, open_loop_step, OPEN_LOOP_GAINS, OPEN_LOOP_STATE)
+
+
+class OpenLoopAxis(CompiledAxis):
     """One axis: the force that makes the drive apply the profile's current.
 
     Args:
-        times_s: the profile's row times [s], strictly increasing from 0.
-        currents_A: the current of each row [A].
+        profile: the profile table, rows of (time [s], one current per axis [A]); times strictly
+            increasing from 0.
+        column: this axis's column of ``profile`` (1 for the first axis).
         force_constant_N_per_A: the nominal Kmu the drive divides by [N/A].
         period_s: control period T [s].
     """
 
-    signal_names = ("current_cmd_A",)
-
-    def __init__(self, times_s: Sequence[float], currents_A: Sequence[float], force_constant_N_per_A: float,
-                 period_s: float):
-        if len(times_s) != len(currents_A) or not times_s:
+    def __init__(self, profile: np.ndarray, column: int, force_constant_N_per_A: float, period_s: float):
+        if profile.ndim != 2 or profile.shape[0] < 1 or not 0 < column < profile.shape[1]:
             raise ValueError("an open-loop profile needs one current per time, and at least one row")
-        self._times = [float(t) for t in times_s]
-        self._currents = [float(i) for i in currents_A]
-        self._kmu = float(force_constant_N_per_A)
-        self._period = float(period_s)
-        self.reset()
-
-    def reset(self) -> None:
-        self._k = 0
-        self._row = 0
-
-    def update(self, x_r: float, v_r: float, a_r: float, x: float, v: float) -> float:
-        now = (self._k + TIME_TOLERANCE_PERIODS) * self._period
-        times, row = self._times, self._row
-        while row + 1 < len(times) and times[row + 1] <= now:
-            row += 1
-        self._row = row
-        self._k += 1
-        return self._kmu * self._currents[row]
-
-    def signals(self) -> tuple[float, ...]:
-        return (self._currents[self._row],)
+        super().__init__(OPEN_LOOP_LAW, dict(Kmu=force_constant_N_per_A, period_s=period_s, column=column),
+                         dict(k=0, row=0), ("current_cmd_A",), profile)
 
 
 def open_loop(times_s: Sequence[float], currents_A: Mapping[str, Sequence[float]],
-              plant: Mapping[str, NominalAxis], period_s: float) -> Controller:
+              plant: Mapping[str, NominalAxis], period_s: float) -> CompiledController:
     """The open-loop controller of every axis of ``plant`` (nominal values: the drive's Kmu), from
     the profile's times and each axis's currents."""
-    return Controller(NAME, {axis: OpenLoopAxis(times_s, currents_A[axis], nom.Kmu, period_s)
-                             for axis, nom in plant.items()}, tracks_reference=False)
+    if any(len(currents_A[axis]) != len(times_s) for axis in plant) or not len(times_s):
+        raise ValueError("an open-loop profile needs one current per time, and at least one row")
+    profile = np.column_stack([np.asarray(times_s, dtype=float)] +
+                              [np.asarray(currents_A[axis], dtype=float) for axis in plant])
+    return CompiledController(NAME, {axis: OpenLoopAxis(profile, k + 1, nom.Kmu, period_s)
+                                     for k, (axis, nom) in enumerate(plant.items())}, tracks_reference=False)

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from control.jit import jit
+
 
 @dataclass(frozen=True)
 class ReferenceModel:
@@ -36,22 +38,39 @@ class ReferenceModel:
         object.__setattr__(self, "_pos_from_vel", gain)
         object.__setattr__(self, "_pos_from_acc", (t - gain) / b if b > 0.0 else 0.5 * t * t)
 
-    def step(self, xbar, xbar_dot, u_in):
-        """Advance eq. (6) by one period with the input ``u_in`` [N] held.
+    @property
+    def coefficients(self) -> tuple[float, float, float, float]:
+        """(pos_from_vel [s], pos_from_acc [s^2], decay [-], vel_from_acc [s]) of the held-input step."""
+        return self._pos_from_vel, self._pos_from_acc, self._decay, self._vel_from_acc
 
-        Returns:
-            (xbar [m], xbar_dot [m/s]) at the next sample.
-        """
-        acc = u_in / self.Je
-        return (xbar + self._pos_from_vel * xbar_dot + self._pos_from_acc * acc,   # eq. (6), position
-                self._decay * xbar_dot + self._vel_from_acc * acc)                  # eq. (6), velocity
+    def step(self, xbar, xbar_dot, u_in):
+        """Advance eq. (6) by one period with the input ``u_in`` [N] held (see :func:`model_step`)."""
+        return model_step(xbar, xbar_dot, u_in, self.Je, *self.coefficients)
 
     def step_self_compensated(self, xbar, xbar_dot, a_c):
-        """Advance eq. (6) driven by eq. (12) evaluated on the model itself (the nominal reading).
+        """Advance eq. (6) driven by eq. (12) on the model itself (see :func:`self_compensated_step`)."""
+        return self_compensated_step(xbar, xbar_dot, a_c, self.period_s)
 
-        The input ``Je*a_c + Be*xbar_dot`` cancels the model's own damping at every instant, so
-        ``xbar_dd = a_c``: a double integrator, integrated exactly with ``a_c`` held. (Holding the
-        force instead would leave an O(Be/Je*T) error in the cancellation.)
-        """
-        t = self.period_s
-        return xbar + t * xbar_dot + 0.5 * t * t * a_c, xbar_dot + t * a_c
+
+@jit
+def model_step(xbar, xbar_dot, u_in, Je, pos_from_vel, pos_from_acc, decay, vel_from_acc):
+    """Eq. (6) over one period with the input ``u_in`` [N] held, from :attr:`ReferenceModel.coefficients`.
+
+    Returns:
+        (xbar [m], xbar_dot [m/s]) at the next sample.
+    """
+    acc = u_in / Je
+    return (xbar + pos_from_vel * xbar_dot + pos_from_acc * acc,   # eq. (6), position
+            decay * xbar_dot + vel_from_acc * acc)                  # eq. (6), velocity
+
+
+@jit
+def self_compensated_step(xbar, xbar_dot, a_c, period_s):
+    """Eq. (6) over one period driven by eq. (12) evaluated on the model itself (the nominal reading).
+
+    The input ``Je*a_c + Be*xbar_dot`` cancels the model's own damping at every instant, so
+    ``xbar_dd = a_c``: a double integrator, integrated exactly with ``a_c`` held. (Holding the
+    force instead would leave an O(Be/Je*T) error in the cancellation.)
+    """
+    t = period_s
+    return xbar + t * xbar_dot + 0.5 * t * t * a_c, xbar_dot + t * a_c

@@ -5,34 +5,33 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from functools import partial
 
-from control.base import Controller
+from control.base import CompiledController
 from control.cascade import CascadeAxis, CascadeGains
 from control.open_loop import NAME as OPEN_LOOP_NAME
-from control.ops import SCALAR, ScalarOps
 from control.params import ControlParams
 from control.smc import SlidingModeAxis, gains_used
 
 
 def _cascade(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
-             preset: str, ops: ScalarOps = SCALAR) -> Controller:
-    return Controller(name, {
-        axis: CascadeAxis(nom, CascadeGains.tuned(nom, params.cascade), period_s, force_limits_N[axis], ops)
+             preset: str) -> CompiledController:
+    return CompiledController(name, {
+        axis: CascadeAxis(nom, CascadeGains.tuned(nom, params.cascade), period_s, force_limits_N[axis])
         for axis, nom in params.plant.items()})
 
 
 def sliding_mode(name: str, params: ControlParams, period_s: float, force_limits_N: Mapping[str, float],
-                 preset: str, ops: ScalarOps = SCALAR, *, adaptive: bool, compensated: bool,
-                 raised_lambda: bool = False, adapt_mu: bool = True) -> Controller:
+                 preset: str, *, adaptive: bool, compensated: bool,
+                 raised_lambda: bool = False, adapt_mu: bool = True) -> CompiledController:
     """One of the paper's sliding-mode controllers (see control.smc); the drive limits are not
     used: the paper's laws have no anti-windup (the drive saturates)."""
     gains = params.presets[preset]
-    return Controller(name, {
+    return CompiledController(name, {
         axis: SlidingModeAxis(nom, gains[axis], params.smc, period_s, adaptive=adaptive, compensated=compensated,
-                              raised_lambda=raised_lambda, readings=params.readings, adapt_mu=adapt_mu, ops=ops)
+                              raised_lambda=raised_lambda, readings=params.readings, adapt_mu=adapt_mu)
         for axis, nom in params.plant.items()})
 
 
-Builder = Callable[[str, ControlParams, float, Mapping[str, float], str, ScalarOps], Controller]
+Builder = Callable[[str, ControlParams, float, Mapping[str, float], str], CompiledController]
 
 CONTROLLERS: dict[str, Builder] = {
     "asmc": partial(sliding_mode, adaptive=True, compensated=False),
@@ -41,7 +40,7 @@ CONTROLLERS: dict[str, Builder] = {
     "asmcu": partial(sliding_mode, adaptive=True, compensated=True),
     "cascade": _cascade,
 }
-"""Controller name -> builder(name, params, period_s, force_limits_N, preset, ops). The closed-loop
+"""Controller name -> builder(name, params, period_s, force_limits_N, preset). The closed-loop
 laws; the ``open-loop`` controller (control.open_loop, :data:`OPEN_LOOP`) is built from a current
 profile instead (twin.simulation.build_controller) and only runs alone."""
 
@@ -63,7 +62,7 @@ PAPER_CONTROLLERS = ("asmc", "asmcig", "smcu", "asmcu")
 
 
 def make_controller(name: str, params: ControlParams, period_s: float,
-                    force_limits_N: Mapping[str, float], preset: str = "sim", ops: ScalarOps = SCALAR) -> Controller:
+                    force_limits_N: Mapping[str, float], preset: str = "sim") -> CompiledController:
     """Build controller ``name`` for the axes of ``params.plant``.
 
     Args:
@@ -73,9 +72,8 @@ def make_controller(name: str, params: ControlParams, period_s: float,
         force_limits_N: axis name -> largest force the drive delivers [N].
         preset: which gain table the sliding-mode controllers use (``sim``: Table 2,
             ``experiment``: Table 3).
-        ops: ``SCALAR`` for one simulation, ``ARRAY`` for a batch of them (see control.ops).
 
     Raises:
         KeyError: for an unknown controller or preset (the CLI only offers known ones).
     """
-    return CONTROLLERS[name](name, params, period_s, force_limits_N, preset, ops)
+    return CONTROLLERS[name](name, params, period_s, force_limits_N, preset)

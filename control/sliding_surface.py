@@ -9,10 +9,13 @@ is implemented as printed (the reading notes' default), so ``beta <= psi <= beta
 
 from __future__ import annotations
 
-from control.ops import SCALAR
+import math
+
+from control.jit import clip, jit
 
 
-def psi(e, beta, kbar, e_max, ops=SCALAR):
+@jit
+def psi(e, beta, kbar, e_max):
     """Eq. (8): the nonlinear damping term, ``beta*cosh(kbar*clip(e, -e_max, e_max))``.
 
     Args:
@@ -21,10 +24,11 @@ def psi(e, beta, kbar, e_max, ops=SCALAR):
         kbar: variation rate [1/m].
         e_max: error beyond which psi stops growing [m].
     """
-    e_sat = ops.clip(e, -e_max, e_max)          # eq. (8), the clipped error e~
-    return beta * ops.cosh(kbar * e_sat)        # eq. (8)
+    e_sat = clip(e, -e_max, e_max)              # eq. (8), the clipped error e~
+    return beta * math.cosh(kbar * e_sat)       # eq. (8)
 
 
+@jit
 def sliding_surface(e, e_dot, lam, gamma, psi_value):
     """Eq. (7): the sliding variable and the surface slope.
 

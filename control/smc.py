@@ -22,15 +22,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from control.adaptive_gain import adaptive_gain_step
-from control.base import AxisController, NominalAxis
+from control.base import CompiledAxis, CompiledLaw, NominalAxis
 from control.compensator import adaptive_mu_step, compensator_input, uncertainty_states, uncertainty_surface
-from control.ops import SCALAR, ScalarOps
-from control.reference_model import ReferenceModel
+from control.jit import jit, sign
+from control.reference_model import ReferenceModel, model_step, self_compensated_step
 from control.sliding_surface import psi, sliding_surface
 
 REFERENCE_INPUTS = ("nominal", "literal", "own-error")
-"""Readings of the reference model's input (see :class:`Readings`)."""
+"""Readings of the reference model's input (see :class:`Readings`); the compiled law reads their index."""
 SWITCHING_FACTORS = (3.0, 1.0)
 """Readings of eq. (20)'s switching gain (see :func:`control.compensator.compensator_input`)."""
 
@@ -109,11 +111,12 @@ def gains_used(compensated: bool, raised_lambda: bool) -> frozenset[str]:
     return frozenset(used | ({"alpha", "rho", "delta"} if compensated else set()))
 
 
-def control_law(nominal: NominalAxis, a_r, e, e_dot, s_bar, slope, b_gain, k_hat, x_dot, ops=SCALAR):
+@jit
+def control_law(Je, Be, L, a_r, e, e_dot, s_bar, slope, b_gain, k_hat, x_dot):
     """Eq. (12): the sliding-mode force u_bar [N] and its nominal acceleration part a_c [m/s^2].
 
     Args:
-        nominal: Table 1 values (Je, Be, L).
+        Je, Be, L: Table 1's nominal inertia [N s^2/m], damping [N s/m] and Coulomb force [N].
         a_r: reference acceleration [m/s^2].
         e, e_dot: tracking error [m] and rate [m/s].
         s_bar, slope: eq. (7)'s sliding variable [m/s] and A [1/s].
@@ -124,11 +127,71 @@ def control_law(nominal: NominalAxis, a_r, e, e_dot, s_bar, slope, b_gain, k_hat
     Returns:
         (u_bar, a_c) with ``u_bar = Je*a_c + Be*x_dot + L*sign(x_dot)``.
     """
-    a_c = a_r + slope * e_dot + k_hat * s_bar + b_gain * e                            # eq. (12)
-    return nominal.Je * a_c + nominal.Be * x_dot + nominal.L * ops.sign(x_dot), a_c    # eq. (12)
+    a_c = a_r + slope * e_dot + k_hat * s_bar + b_gain * e             # eq. (12)
+    return Je * a_c + Be * x_dot + L * sign(x_dot), a_c                # eq. (12)
 
 
-class SlidingModeAxis(AxisController):
+SMC_GAINS = np.dtype([
+    ("lam", "f8"), ("k", "f8"), ("alpha", "f8"), ("gamma", "f8"), ("rho", "f8"), ("beta", "f8"), ("delta", "f8"),
+    ("kbar", "f8"), ("e_max", "f8"), ("xi", "f8"), ("eps", "f8"), ("varpi", "f8"), ("zeta", "f8"),
+    ("Je", "f8"), ("Be", "f8"), ("L", "f8"), ("period_s", "f8"),
+    ("adaptive", "i8"), ("compensated", "i8"), ("adapt_mu", "i8"), ("reading", "i8"), ("switching_factor", "f8"),
+    ("pos_from_vel", "f8"), ("pos_from_acc", "f8"), ("decay", "f8"), ("vel_from_acc", "f8"),
+])
+"""One axis's constants: the gains (lam is lambda, or lambda_ig for ASMCIG), the open constants,
+Table 1, T, the switches, the reading (index in REFERENCE_INPUTS) and eq. (6)'s step coefficients."""
+SMC_STATE = np.dtype([("k_hat", "f8"), ("mu", "f8"), ("xbar", "f8"), ("xbar_dot", "f8"), ("started", "i8")])
+"""One axis's state: eq. (13)'s k_hat, eq. (21)'s mu, eq. (6)'s model (started: it has met the plant)."""
+NOMINAL, LITERAL, OWN_ERROR = range(3)
+
+
+@jit
+def _own_error_acceleration(g, k_hat, x_r, v_r, a_r, xbar, xbar_dot):
+    """a_c of eq. (12) with the reference model's own error (the ``own-error`` reading)."""
+    e, e_dot = x_r - xbar, v_r - xbar_dot                                # eq. (4) on the model
+    psi_value = psi(e, g.beta, g.kbar, g.e_max)                          # eq. (8)
+    s_bar, slope = sliding_surface(e, e_dot, g.lam, g.gamma, psi_value)  # eq. (7)
+    return control_law(g.Je, g.Be, g.L, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, k_hat, xbar_dot)[1]
+
+
+@jit
+def sliding_mode_step(g, st, data, x_r, v_r, a_r, x, v, out):
+    """One period of ASMC / ASMCIG / SMCU / ASMCU on one axis (the CompiledLaw step; see the module docstring)."""
+    e, e_dot = x_r - x, v_r - v                                          # eq. (4)
+    psi_value = psi(e, g.beta, g.kbar, g.e_max)                          # eq. (8)
+    s_bar, slope = sliding_surface(e, e_dot, g.lam, g.gamma, psi_value)  # eq. (7)
+    u_bar, a_c = control_law(g.Je, g.Be, g.L, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, st.k_hat, v)  # (12)
+    k_hat = st.k_hat
+    if g.adaptive:
+        st.k_hat = adaptive_gain_step(k_hat, s_bar, g.period_s, g.xi, g.eps, g.varpi, g.zeta)  # eq. (13)
+    out[0], out[1], out[2], out[3] = s_bar, psi_value, k_hat, u_bar
+    if not g.compensated:
+        return u_bar
+
+    if not st.started:                   # the reference model starts where the plant is
+        st.xbar, st.xbar_dot, st.started = x, v, 1
+    xbar, xbar_dot, mu = st.xbar, st.xbar_dot, st.mu
+    z, z_dot = uncertainty_states(x, v, xbar, xbar_dot)                  # eq. (14)
+    s = uncertainty_surface(z, z_dot, g.alpha)                           # eqs. (17)-(18)
+    v_comp = compensator_input(z_dot, s, mu, g.alpha, g.delta, g.switching_factor)  # eqs. (20), (22)
+    if g.adapt_mu:
+        st.mu = adaptive_mu_step(mu, s, g.rho, g.period_s)               # eq. (21)
+    if g.reading == LITERAL:
+        st.xbar, st.xbar_dot = model_step(xbar, xbar_dot, u_bar, g.Je, g.pos_from_vel, g.pos_from_acc,
+                                          g.decay, g.vel_from_acc)       # eq. (6)
+    elif g.reading == NOMINAL:
+        st.xbar, st.xbar_dot = self_compensated_step(xbar, xbar_dot, a_c, g.period_s)  # eq. (6)
+    else:
+        a_own = _own_error_acceleration(g, st.k_hat, x_r, v_r, a_r, xbar, xbar_dot)
+        st.xbar, st.xbar_dot = self_compensated_step(xbar, xbar_dot, a_own, g.period_s)  # eq. (6)
+    out[4], out[5], out[6], out[7], out[8], out[9], out[10] = xbar, xbar_dot, z, z_dot, s, mu, v_comp
+    return u_bar + g.Je * v_comp                                         # u = u_bar + Je*v
+
+
+SLIDING_MODE = CompiledLaw("sliding mode", sliding_mode_step, SMC_GAINS, SMC_STATE)
+
+
+class SlidingModeAxis(CompiledAxis):
     """One axis of ASMC / ASMCIG / SMCU / ASMCU.
 
     Args:
@@ -141,77 +204,35 @@ class SlidingModeAxis(AxisController):
         raised_lambda: use gains.lam_ig instead of gains.lam (ASMCIG).
         readings: the selectable readings.
         adapt_mu: integrate eq. (21) (False freezes mu at 0: an ablation of the switching term).
-        ops: the maths of the signals: ``SCALAR`` for one simulation (floats), ``ARRAY`` for a
-            batch (each signal, and any gain, an array with one element per variant).
     """
 
     def __init__(self, nominal: NominalAxis, gains: SMCGains, constants: SMCConstants, period_s: float,
                  adaptive: bool, compensated: bool, raised_lambda: bool = False, readings: Readings = Readings(),
-                 adapt_mu: bool = True, ops: ScalarOps = SCALAR):
+                 adapt_mu: bool = True):
         if readings.reference_input not in REFERENCE_INPUTS:
             raise ValueError(f"reference_input must be one of {REFERENCE_INPUTS}, got {readings.reference_input!r}")
         if readings.switching_factor not in SWITCHING_FACTORS:
             raise ValueError(f"switching_factor must be one of {SWITCHING_FACTORS}, got {readings.switching_factor!r}")
-        self.nominal, self.gains, self.constants = nominal, gains, constants
-        self.period_s = period_s
-        self.adaptive, self.compensated = adaptive, compensated
-        self.lam = gains.lam_ig if raised_lambda else gains.lam
-        self.readings = readings
-        self._reading = readings.reference_input
-        self.adapt_mu = adapt_mu
-        self.ops = ops
-        self.model = ReferenceModel(nominal.Je, nominal.Be, period_s)
+        model = ReferenceModel(nominal.Je, nominal.Be, period_s)
+        pos_from_vel, pos_from_acc, decay, vel_from_acc = model.coefficients
+        values = dict(
+            lam=gains.lam_ig if raised_lambda else gains.lam, k=gains.k, alpha=gains.alpha, gamma=gains.gamma,
+            rho=gains.rho, beta=gains.beta, delta=gains.delta, kbar=constants.kbar, e_max=constants.e_max,
+            xi=constants.xi, eps=constants.eps, varpi=constants.varpi, zeta=constants.zeta,
+            Je=nominal.Je, Be=nominal.Be, L=nominal.L, period_s=period_s, adaptive=adaptive, compensated=compensated,
+            adapt_mu=adapt_mu, reading=REFERENCE_INPUTS.index(readings.reference_input),
+            switching_factor=readings.switching_factor, pos_from_vel=pos_from_vel, pos_from_acc=pos_from_acc,
+            decay=decay, vel_from_acc=vel_from_acc)
         names = ["s_bar_m_s", "psi", "k_hat_1_s", "u_bar_N"]
         if compensated:
             names += ["xbar_m", "xbar_dot_m_s", "z_m", "z_dot_m_s", "s_m_s", "mu_m_s2", "v_m_s2"]
-        self.signal_names = tuple(names)
-        self.reset()
+        # mu(0) = 0 (Fig. 12); k_hat starts at Table 2/3's k
+        super().__init__(SLIDING_MODE, values, dict(k_hat=gains.k, mu=0.0, xbar=0.0, xbar_dot=0.0, started=0), names)
+        self.nominal, self.constants, self.readings = nominal, constants, readings
 
-    def reset(self) -> None:
-        self.k_hat = self.gains.k
-        self.mu = 0.0                    # mu(0) = 0 (Fig. 12)
-        self.xbar = self.xbar_dot = None  # the reference model starts where the plant is
-        self._signals: tuple[float, ...] = (0.0,) * len(self.signal_names)
-
-    def update(self, x_r: float, v_r: float, a_r: float, x: float, v: float) -> float:
-        g, c, n, T, ops = self.gains, self.constants, self.nominal, self.period_s, self.ops
-        e, e_dot = x_r - x, v_r - v                                            # eq. (4)
-        psi_value = psi(e, g.beta, c.kbar, c.e_max, ops)                       # eq. (8)
-        s_bar, slope = sliding_surface(e, e_dot, self.lam, g.gamma, psi_value)  # eq. (7)
-        u_bar, a_c = control_law(n, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, self.k_hat, v, ops)  # eq. (12)
-        k_hat = self.k_hat
-        if self.adaptive:
-            self.k_hat = adaptive_gain_step(k_hat, s_bar, T, c.xi, c.eps, c.varpi, c.zeta, ops)  # eq. (13)
-        if not self.compensated:
-            self._signals = (s_bar, psi_value, k_hat, u_bar)
-            return u_bar
-
-        if self.xbar is None:
-            self.xbar, self.xbar_dot = x, v
-        xbar, xbar_dot, mu = self.xbar, self.xbar_dot, self.mu
-        z, z_dot = uncertainty_states(x, v, xbar, xbar_dot)                    # eq. (14)
-        s = uncertainty_surface(z, z_dot, g.alpha)                             # eqs. (17)-(18)
-        v_comp = compensator_input(z_dot, s, mu, g.alpha, g.delta, self.readings.switching_factor, ops)  # (20), (22)
-        if self.adapt_mu:
-            self.mu = adaptive_mu_step(mu, s, g.rho, T, ops)                   # eq. (21)
-        if self._reading == "literal":
-            self.xbar, self.xbar_dot = self.model.step(xbar, xbar_dot, u_bar)                   # eq. (6)
-        elif self._reading == "nominal":
-            self.xbar, self.xbar_dot = self.model.step_self_compensated(xbar, xbar_dot, a_c)    # eq. (6)
-        else:
-            self.xbar, self.xbar_dot = self.model.step_self_compensated(
-                xbar, xbar_dot, self._own_error_acceleration(x_r, v_r, a_r, xbar, xbar_dot))     # eq. (6)
-        self._signals = (s_bar, psi_value, k_hat, u_bar, xbar, xbar_dot, z, z_dot, s, mu, v_comp)
-        return u_bar + n.Je * v_comp                                           # u = u_bar + Je*v
-
-    def _own_error_acceleration(self, x_r, v_r, a_r, xbar, xbar_dot):
-        """a_c of eq. (12) with the reference model's own error (the ``own-error`` reading)."""
-        g, c, ops = self.gains, self.constants, self.ops
-        e, e_dot = x_r - xbar, v_r - xbar_dot                                  # eq. (4) on the model
-        psi_value = psi(e, g.beta, c.kbar, c.e_max, ops)                       # eq. (8)
-        s_bar, slope = sliding_surface(e, e_dot, self.lam, g.gamma, psi_value)  # eq. (7)
-        return control_law(self.nominal, a_r, e, e_dot, s_bar, slope, psi_value * g.gamma, self.k_hat, xbar_dot,
-                           ops)[1]
-
-    def signals(self) -> tuple[float, ...]:
-        return self._signals
+    # The state, by name (for tests and for users stepping the law by hand).
+    k_hat = property(lambda self: float(self.state["k_hat"][0]),
+                     lambda self, value: self.state.__setitem__("k_hat", value))
+    mu = property(lambda self: float(self.state["mu"][0]))
+    xbar = property(lambda self: float(self.state["xbar"][0]) if self.state["started"][0] else None)
+    xbar_dot = property(lambda self: float(self.state["xbar_dot"][0]) if self.state["started"][0] else None)

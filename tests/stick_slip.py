@@ -10,14 +10,13 @@ exponentially, ``v(t) = v_inf + (v0 - v_inf)*exp(-t*Be/Je)`` with ``v_inf = (F -
 events are the instants the velocity reaches 0; there the axis sticks if ``|F| <= L`` or slides on
 the other way. So :func:`advance` integrates eq. (3) exactly, to round-off, with no time step.
 
-The class offers the read-outs the twin's loop, sensor and drive use (``twin.plant.FeedDrive``), so
-the same controller, sensing, drive and reference run against it; only the physics differs.
+:func:`tracking_errors` closes the paper's ideal loop around it (exact sensing, an instantaneous
+drive), so the same controller and reference run against it as against the twin.
 """
 
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -48,47 +47,31 @@ def advance(x: float, v: float, F: float, Je: float, Be: float, L: float, durati
     return x, v
 
 
-class StickSlipPlant:
-    """Two independent rigid axes of eq. (3) with exact Coulomb stick.
+def tracking_errors(controller, params: tuple[AxisParams, ...], nominal_Kmu, trajectory, duration_s: float,
+                    disturbance_N, period_s: float) -> np.ndarray:
+    """The tracking errors x_r - x [m] (periods x axes) of ``controller`` on two exact rigid axes of eq. (3).
+
+    The loop of the paper's simulation, written here on its own: the exact position and velocity
+    are measured at t_k, the drive sets ``i = clip(u/Kmu_nominal, +-limit)`` at once, and the axis
+    advances exactly over the period under ``Kmu*i - d`` (Kmu from ``params``, as the model realises it).
 
     Args:
-        params: lumped Je [N s^2/m], Be [N s/m], L [N], Kmu [N/A] per axis (e.g. ``FeedDrive.params``).
-        timestep_s: the time ``step(1)`` advances [s] (the loop steps ``period/timestep`` at a time).
+        controller: any twin controller (stepped through its Python interface, ``update``).
+        params: the axes' lumped parameters (``FeedDrive.params``).
+        nominal_Kmu: the force constants the drive divides by [N/A].
+        trajectory: the reference.
+        duration_s, period_s: the run's length and the control period [s].
+        disturbance_N: the constant disturbance d per axis [N].
     """
-
-    def __init__(self, params: tuple[AxisParams, ...], timestep_s: float = 1e-4):
-        self.params = params
-        self.timestep_s = timestep_s
-        self.data = SimpleNamespace(qpos=np.zeros(2 * len(params)))  # the loop's 3D snapshots
-        self.reset()
-
-    def reset(self) -> None:
-        n = len(self.params)
-        self._x, self._v = [0.0] * n, [0.0] * n
-        self._current, self._disturbance = [0.0] * n, [0.0] * n
-
-    def set_current(self, currents_A) -> None:
-        self._current = list(currents_A)
-
-    def set_disturbance(self, disturbance_N) -> None:
-        self._disturbance = list(disturbance_N)
-
-    def step(self, nstep: int) -> None:
-        for k, p in enumerate(self.params):
-            net = p.Kmu * self._current[k] - self._disturbance[k]
-            self._x[k], self._v[k] = advance(self._x[k], self._v[k], net, p.Je, p.Be, p.L, nstep * self.timestep_s)
-
-    def encoder_positions(self) -> list[float]:
-        return list(self._x)
-
-    def encoder_velocities(self) -> list[float]:
-        return list(self._v)
-
-    def rotor_angles(self) -> list[float]:
-        return [x * 2.0 * math.pi / p.lead_m for x, p in zip(self._x, self.params)]
-
-    table_positions = encoder_positions
-    table_velocities = encoder_velocities
-
-    def warnings(self) -> list[str]:
-        return []
+    n = round(duration_s / period_s)
+    x, v = [0.0] * len(params), [0.0] * len(params)
+    ref_pos, ref_vel, ref_acc = (r.T for r in trajectory.sample(np.arange(n) * period_s))
+    errors = np.empty((n, len(params)))
+    controller.reset()
+    for k in range(n):
+        u = controller.update(ref_pos[k], ref_vel[k], ref_acc[k], x, v)
+        errors[k] = ref_pos[k] - np.array(x)
+        for a, p in enumerate(params):
+            current = min(max(u[a] / nominal_Kmu[a], -p.current_limit_A), p.current_limit_A)
+            x[a], v[a] = advance(x[a], v[a], p.Kmu * current - disturbance_N[a], p.Je, p.Be, p.L, period_s)
+    return errors

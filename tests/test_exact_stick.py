@@ -6,12 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from stick_slip import StickSlipPlant, advance
+from stick_slip import advance, tracking_errors
 
-from twin.loop import run_closed_loop
-from twin.metrics import MetricsSink
 from twin.plant import AXES, CONTROL_PERIOD_S
-from twin.simulation import RunConfig, build_controller, prepare
+from twin.recorder import MemorySink
+from twin.simulation import RunConfig, build_controller, prepare, run
 
 JE, BE, L = 88.08, 467.2, 45.5
 
@@ -54,13 +53,8 @@ def test_exact_solution_is_the_limit_of_time_stepping():
     assert errors[1] < 1e-9
 
 
-def _errors_um(setup, plant) -> dict[str, tuple[float, float]]:
-    metrics = MetricsSink(AXES, {p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)
-    result = run_closed_loop(plant, build_controller(setup), setup.drive, setup.sensor, setup.trajectory,
-                             setup.duration_s, setup.disturbance_N, [metrics])
-    assert result.status == "ok"
-    axes = metrics.result()
-    return {a: (axes[a]["max_abs_error_m"] * 1e6, axes[a]["mean_abs_error_m"] * 1e6) for a in AXES}
+def _max_mean_um(errors_m: np.ndarray) -> tuple[float, float]:
+    return float(np.abs(errors_m).max() * 1e6), float(np.abs(errors_m).mean() * 1e6)
 
 
 @pytest.mark.parametrize("controller", ["asmc", "asmcig", "smcu", "asmcu"])
@@ -68,9 +62,13 @@ def test_twin_agrees_with_exact_stick_slip_in_paper_sim(controller):
     """The same controller, reference, sensing and drive against the MuJoCo plant and against the exact
     solution: max |e| within 10 %, mean |e| within 20 % or 0.015 um, per axis, over the whole run."""
     setup = prepare(RunConfig(controller=controller, scenario="paper-sim"))
-    twin = _errors_um(setup, setup.plant)
-    exact = _errors_um(setup, StickSlipPlant(setup.plant.params, setup.plant.timestep_s))
-    for axis in AXES:
-        (twin_max, twin_mean), (exact_max, exact_mean) = twin[axis], exact[axis]
+    memory = MemorySink()
+    result, _ = run(setup, [memory])
+    assert result.status == "ok"
+    exact = tracking_errors(build_controller(setup), setup.plant.params, [setup.params.plant[a].Kmu for a in AXES],
+                            setup.trajectory, setup.duration_s, setup.disturbance_N, CONTROL_PERIOD_S)
+    for k, axis in enumerate(AXES):
+        twin_max, twin_mean = _max_mean_um(memory[f"{axis}/error_m"])
+        exact_max, exact_mean = _max_mean_um(exact[:, k])
         assert twin_max == pytest.approx(exact_max, rel=0.10), axis
         assert abs(twin_mean - exact_mean) < max(0.2 * exact_mean, 0.015), axis

@@ -11,12 +11,11 @@ import pytest
 
 from conftest import REPO, run_cli
 from control import OPEN_LOOP, OpenLoopAxis
-from control.ops import ARRAY
 from twin.errors import ExcitationError, ParameterError
 from twin.excitation import load_excitation
 from twin.loop import CONTROL_PERIOD_S
 from twin.recorder import MemorySink
-from twin.simulation import RunConfig, build_controller, prepare, run
+from twin.simulation import RunConfig, prepare, run
 
 LIMITS = (10.0, 10.0)
 
@@ -177,9 +176,6 @@ def test_sweeps_and_batches_refuse_the_open_loop(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "twin.sweep", "--controller", "open-loop", "--vary", "mass=1",
                            "--out", str(tmp_path / "s.csv")], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "invalid choice: 'open-loop'" in proc.stderr
-    setup = prepare(RunConfig(controller=OPEN_LOOP, excitation=_write(tmp_path, PROFILE)))
-    with pytest.raises(ParameterError, match="not a batch or a sweep"):
-        build_controller(setup, ARRAY)
     with pytest.raises(ParameterError, match="needs an excitation file"):
         prepare(RunConfig(controller=OPEN_LOOP))
     with pytest.raises(ParameterError, match="needs the open-loop controller"):
@@ -187,7 +183,7 @@ def test_sweeps_and_batches_refuse_the_open_loop(tmp_path):
 
 
 def test_the_open_loop_axis_holds_and_resets():
-    law = OpenLoopAxis([0.0, 0.0004, 0.001], [1.0, -2.0, 3.0], 100.0, 2e-4)
+    law = OpenLoopAxis(np.array([[0.0, 1.0], [0.0004, -2.0], [0.001, 3.0]]), 1, 100.0, 2e-4)
     forces = [law.update(0.0, 0.0, 0.0, 0.0, 0.0) for _ in range(8)]
     assert forces == [100.0, 100.0, -200.0, -200.0, -200.0, 300.0, 300.0, 300.0]
     law.reset()

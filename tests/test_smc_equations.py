@@ -17,7 +17,6 @@ from control.compensator import (
     uncertainty_states,
     uncertainty_surface,
 )
-from control.ops import ARRAY
 from control.reference_model import ReferenceModel
 from control.sliding_surface import psi, sliding_surface
 from control.smc import control_law
@@ -46,7 +45,7 @@ def test_eq7_sliding_surface():
 
 def test_eq12_control_law():
     """u_bar = Je*(a_r + A*e_dot + k*s_bar + B*e) + Be*xd + L*sign(xd), numbers by hand."""
-    u_bar, a_c = control_law(X1, a_r=0.3, e=2e-6, e_dot=1e-4, s_bar=1.138e-3, slope=519.0, b_gain=9.0,
+    u_bar, a_c = control_law(X1.Je, X1.Be, X1.L, a_r=0.3, e=2e-6, e_dot=1e-4, s_bar=1.138e-3, slope=519.0, b_gain=9.0,
                              k_hat=1000.0, x_dot=-0.05)
     a_expected = 0.3 + 519.0 * 1e-4 + 1000.0 * 1.138e-3 + 9.0 * 2e-6     # 1.489918 m/s^2
     assert a_c == pytest.approx(1.489918, rel=1e-12) and a_c == pytest.approx(a_expected, rel=1e-12)
@@ -105,14 +104,23 @@ def test_eq14_to_eq21_compensator():
     assert adaptive_mu_step(0.6, -0.05, 3.0, 2e-4) == pytest.approx(0.6 + 3e-5)   # eq. (21)
 
 
-def test_equations_accept_arrays():
-    """The same functions evaluate a batch elementwise with the array namespace."""
-    e = np.array([0.0, 1e-5, -3e-3])
-    np.testing.assert_allclose(psi(e, 5.0, CONSTANTS.kbar, 1e-5, ARRAY), [5.0, 10.0, 10.0])
-    np.testing.assert_allclose(smoothed_sign(np.array([0.05, -0.3]), 0.1, ARRAY), [0.05 / 0.15, -1.0])
-    k = adaptive_gain_rate(np.array([1000.0, 100.0]), np.array([1e-3, 1e-3]), CONSTANTS.xi, CONSTANTS.eps,
-                           CONSTANTS.varpi, CONSTANTS.zeta, ARRAY)
-    np.testing.assert_allclose(k, [1300.0, 1000.0])
+def test_the_compiled_equations_give_cpythons_bits():
+    """Each compiled equation returns exactly what its own source gives run by CPython (no fast maths,
+    numba's cosh is the C library's), on random inputs spanning the signs and scales of a run."""
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        e, e_dot, x_dot, s = rng.normal(0.0, 1e-5), rng.normal(0.0, 1e-3), rng.normal(0.0, 0.05), rng.normal(0.0, 0.1)
+        cases = [
+            (psi, (e, 5.0, CONSTANTS.kbar, 1e-5)),
+            (sliding_surface, (e, e_dot, 510.0, 1.5, 6.0)),
+            (control_law, (X1.Je, X1.Be, X1.L, 0.3, e, e_dot, 1e-3, 519.0, 9.0, 1000.0, x_dot)),
+            (adaptive_gain_step, (rng.uniform(50.0, 2000.0), e_dot, 2e-4, CONSTANTS.xi, CONSTANTS.eps,
+                                  CONSTANTS.varpi, CONSTANTS.zeta)),
+            (smoothed_sign, (s, 0.1)),
+            (compensator_input, (e_dot, s, 0.6, 10.0, 0.1, 3.0)),
+        ]
+        for function, args in cases:
+            assert function(*args) == function.py_func(*args), function.__name__
 
 
 def test_asmcu_first_update_by_hand():

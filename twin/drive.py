@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
 
-from control.ops import SCALAR, ScalarOps
-from twin.noise import GaussianStream
+from twin import kernel
+from twin.noise import SeededNoise
 from twin.plant import FeedDrive
 from twin.profiles import DriveProfile
 
@@ -20,7 +19,7 @@ class Drive:
     The controller commands a force u [N]; the drive knows the nominal force constant Kmu
     (Table 1, eq. 3: u = Kmu*i_a) and sets ``i_a = u/Kmu``, clipped to the current limit. If the
     motor's real torque constant (the MJCF gear) differs from the nominal one, the force differs
-    too, as on a real machine. Per period, in order:
+    too, as on a real machine. Per period, in order (run in the compiled period, twin.kernel.actuate):
 
     1. computation delay: the command applied is the one computed ``delay_steps`` periods ago;
     2. current loop: ``i += (1 - exp(-2 pi f_c T))*(i_cmd - i)`` (or ``i = i_cmd``);
@@ -32,55 +31,59 @@ class Drive:
         current_limits_A: largest |i_a| of each axis [A] (the model's ctrlrange).
         profile: delay, current loop, noise, ripple (default: ideal).
         period_s: control period T [s].
-        rng: seeded generator of the current noise (needed if the profile has noise).
-        ops: ``SCALAR`` for one simulation, ``ARRAY`` for a batch (control.ops); the noise is
-            the same for every variant of a batch, as in a single run with the same seed.
+        rng: seeded generator of the current noise (every variant of a batch sees the same noise,
+            as a single run with the same seed does).
     """
 
     def __init__(self, force_constants_N_per_A: Sequence[float], current_limits_A: Sequence[float],
                  profile: DriveProfile | None = None, period_s: float = 2e-4,
-                 rng: np.random.Generator | None = None, ops: ScalarOps = SCALAR):
+                 rng: np.random.Generator | None = None):
         self.force_constants_N_per_A = tuple(force_constants_N_per_A)
         self.current_limits_A = tuple(current_limits_A)
-        profile = profile or DriveProfile()
-        self.profile = profile
+        self.profile = profile = profile or DriveProfile()
         self.period_s = period_s
-        self._rng = rng if rng is not None else np.random.default_rng(0)
-        self._lag = (1.0 - math.exp(-2.0 * math.pi * profile.current_loop_hz * period_s)
-                     if profile.current_loop_hz > 0.0 else None)
-        self._electrical = 6.0 * profile.pole_pairs
-        self.ops = ops
-        self.reset()
+        self._lag_gain = (1.0 - math.exp(-2.0 * math.pi * profile.current_loop_hz * period_s)
+                          if profile.current_loop_hz > 0.0 else None)
+        perturbed = bool(profile.torque_ripple or profile.current_noise_A)
+        self.noise = SeededNoise(rng if rng is not None else np.random.default_rng(0),
+                                 profile.current_noise_A if perturbed else 0.0, len(self.force_constants_N_per_A))
+        """The current noise [A] of each period and axis."""
+        self._probe = None
 
     def reset(self) -> None:
-        n = len(self.force_constants_N_per_A)
-        self._pending = deque([[0.0] * n] * self.profile.delay_steps)
-        self._current = [0.0] * n
-        self._noise = GaussianStream(self._rng, self.profile.current_noise_A, n)
+        """Start the noise again from the seed (and forget the commands :meth:`apply` was given)."""
+        self.noise.reset()
+        self._probe = None
+
+    def apply(self, force_N: Sequence[float], plant: FeedDrive) -> list[float]:
+        """Set ``plant``'s currents from the force commands [N], as one period of the loop does; return
+        them [A]. The loop runs the same compiled code (twin.kernel.drive); this is for trying the
+        drive by hand, with its own memory (delay, current loop) from call to call."""
+        if self._probe is None:
+            cfg = kernel.new_config(plant, plant.substeps, self.period_s)
+            self.configure(cfg)
+            self._probe = cfg, np.zeros(1, kernel.variant_dtype(len(force_N), self.profile.delay_steps))
+        cfg, variant = self._probe
+        variant["force_N"] = force_N
+        kernel.drive(cfg[0], plant.data.qpos, plant.data.ctrl, variant[0], self.noise.rows(1)[0])
+        return variant["applied_A"][0].tolist()
 
     @property
     def force_limits_N(self) -> tuple[float, ...]:
         """Largest force the drive commands on each axis [N]."""
         return tuple(k * i for k, i in zip(self.force_constants_N_per_A, self.current_limits_A))
 
-    def apply(self, force_N: Sequence[float], plant: FeedDrive) -> list[float]:
-        """Set the plant's currents for this period from the force commands [N]; return them [A]."""
-        if self._pending:
-            self._pending.append(force_N)
-            force_N = self._pending.popleft()
-        limits, clip = self.current_limits_A, self.ops.clip
-        command = [clip(u / k, -lim, lim) for u, k, lim in zip(force_N, self.force_constants_N_per_A, limits)]
-        if self._lag is not None:
-            command = [i + self._lag * (c - i) for i, c in zip(self._current, command)]
-        self._current = command
+    def configure(self, cfg: np.ndarray) -> None:
+        """Write the drive's constants into the period's configuration (twin.kernel.config_dtype)."""
         p = self.profile
-        if p.torque_ripple or p.current_noise_A:
-            noise = self._noise.row() if p.current_noise_A else (0.0,) * len(command)
-            angles = plant.rotor_angles()
-            sin = self.ops.sin
-            applied = [clip(i * (1.0 + p.torque_ripple * sin(self._electrical * a)) + n, -lim, lim)
-                       for i, a, n, lim in zip(command, angles, noise, limits)]
-        else:
-            applied = command
-        plant.set_current(applied)
-        return applied
+        cfg["force_constant_N_per_A"] = self.force_constants_N_per_A
+        cfg["current_limit_A"] = self.current_limits_A
+        # a current at the limit to round-off counts as held there (twin.loop.SATURATION_LIMIT_S)
+        cfg["saturation_limit_A"] = [limit * (1.0 - 1e-9) for limit in self.current_limits_A]
+        cfg["delay_steps"] = p.delay_steps
+        cfg["lagged"] = self._lag_gain is not None
+        cfg["lag_gain"] = self._lag_gain or 0.0
+        cfg["perturbed"] = bool(p.torque_ripple or p.current_noise_A)
+        cfg["noisy"] = self.noise.active
+        cfg["torque_ripple"] = p.torque_ripple
+        cfg["electrical_per_rad"] = 6.0 * p.pole_pairs

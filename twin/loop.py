@@ -1,6 +1,7 @@
-"""The closed loop: sense, control, drive, step the physics; owns time.
+"""The closed loop: sense, control, drive, step the physics; owns time. One loop for a single run
+and for a batch of variants.
 
-Every control period T (0.2 ms, the paper's sampling time):
+Every control period T (0.2 ms, the paper's sampling time), for each variant:
 
 1. the sensor measures the plant at t_k = k*T;
 2. the controller computes the force commands u_k from the reference at t_k and the measurement;
@@ -9,8 +10,13 @@ Every control period T (0.2 ms, the paper's sampling time):
 4. the row of period k is recorded: reference, measurement and truth at t_k, the table's mean
    acceleration over the period, error, command, current, controller internals.
 
-Rows go to the sinks in blocks of ``block_steps``. The sinks are closed whatever happens, with
-the status of the run, so a failed or interrupted run still leaves complete recordings.
+The periods run in blocks of ``block_steps`` in compiled code (twin.kernel: for the compiled laws
+the whole block is machine code; a law written in Python runs the same block, interpreted, and
+is called every period). Python keeps what belongs there, between blocks: the reference and the
+noise of the next block, the sinks, MuJoCo's warnings, the messages. A batch runs its variants'
+blocks on threads, a group of variants each. SIGINT and SIGTERM stop the run at the next period.
+The sinks are closed whatever happens, with the status of the run, so a failed or interrupted
+run still leaves complete recordings.
 """
 
 from __future__ import annotations
@@ -20,27 +26,27 @@ import math
 import signal
 import threading
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from control.base import Controller
+from control.base import CompiledController, Controller
+from control.jit import announce_compiling
+from twin import kernel
 from twin.drive import Drive
+from twin.kernel import DIVERGENCE_BOUND_M, FORCE_BOUND_N
 from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
 from twin.recorder import Sink, run_columns
-from twin.sensors import Sensor
+from twin.sensors import Encoder
 from twin.trajectory import Trajectory
 
 SNAPSHOT_EVERY_STEPS = 40
 """Joint positions go to the sinks every 40 control periods (8 ms, 125 Hz) for 3D views and renders."""
 
-DIVERGENCE_BOUND_M = 1.0
-"""A measured position beyond +-1 m (several times any travel) means the simulation blew up."""
 TRACKING_ERROR_BOUND_M = 0.01
 """A tracking error beyond 10 mm (thousands of times what any controller here achieves) means the
 loop is lost: the run stops instead of reporting numbers of a machine crashing into its stops."""
-FORCE_BOUND_N = 1e9
-"""A force command beyond 1 GN, or not a number, means the controller blew up."""
 SATURATION_LIMIT_S = 0.5
 """A current held at the drive's limit for 0.5 s without a break (2500 periods) means the loop
 has lost authority (a bang-bang chattering controller, or one winding up against the limit)."""
@@ -63,27 +69,20 @@ class RunResult:
     signal: str | None = None
 
 
-def divergence_reason(pos, x_r, u, tracking_bound_m: float = TRACKING_ERROR_BOUND_M) -> str | None:
-    """Why this period shows a lost simulation, or None (per-axis floats; an open loop passes
-    ``tracking_bound_m=inf``: its error is a displacement)."""
-    for k, (p, r, f) in enumerate(zip(pos, x_r, u)):
-        if not -DIVERGENCE_BOUND_M < p < DIVERGENCE_BOUND_M:
-            return f"measured position of axis {k + 1} is {p:.6g} m (beyond +-{DIVERGENCE_BOUND_M:g} m or not a number)"
-        if not -tracking_bound_m < r - p < tracking_bound_m:
-            return (f"tracking error of axis {k + 1} is {(r - p) * 1e3:.4g} mm "
-                    f"(beyond +-{TRACKING_ERROR_BOUND_M * 1e3:g} mm: the loop is lost)")
-        if not -FORCE_BOUND_N < f < FORCE_BOUND_N:
-            return f"force command of axis {k + 1} is {f:.6g} N (not a number or beyond {FORCE_BOUND_N:g} N)"
-    return None
-
-
-def bound_violations(pos, x_r, u) -> np.ndarray:
-    """Per variant of a batch (per-axis arrays), whether :func:`divergence_reason` stops it."""
-    bad = np.zeros(np.shape(pos[0]), dtype=bool)
-    for p, r, f in zip(pos, x_r, u):
-        bad |= ~(np.abs(p) < DIVERGENCE_BOUND_M) | ~(np.abs(r - p) < TRACKING_ERROR_BOUND_M)
-        bad |= ~(np.abs(f) < FORCE_BOUND_N)
-    return bad
+def stop_message(variant: np.void, period_s: float, current_limits_A: Sequence[float]) -> str:
+    """Why a variant stopped, from the bound it broke (twin.kernel's ``reason`` of ``variant``)."""
+    t_s, axis, value = variant["ended"] * period_s, int(variant["reason_axis"]), float(variant["reason_value"])
+    if variant["reason"] == kernel.SATURATION:
+        return saturation_message(t_s, axis, current_limits_A)
+    why = {
+        kernel.POSITION: f"measured position of axis {axis + 1} is {value:.6g} m "
+                         f"(beyond +-{DIVERGENCE_BOUND_M:g} m or not a number)",
+        kernel.TRACKING: f"tracking error of axis {axis + 1} is {value * 1e3:.4g} mm "
+                         f"(beyond +-{TRACKING_ERROR_BOUND_M * 1e3:g} mm: the loop is lost)",
+        kernel.FORCE_BOUND: f"force command of axis {axis + 1} is {value:.6g} N (not a number or beyond "
+                            f"{FORCE_BOUND_N:g} N)",
+    }[int(variant["reason"])]
+    return f"simulation diverged at t = {t_s:.4f} s: {why}"
 
 
 def saturation_message(t_s: float, axis: int, current_limits_A: Sequence[float]) -> str:
@@ -92,21 +91,7 @@ def saturation_message(t_s: float, axis: int, current_limits_A: Sequence[float])
             f"drive's limit ({current_limits_A[axis]:g} A) for {SATURATION_LIMIT_S:g} s")
 
 
-def step_and_record(plant: FeedDrive, nsub: int, period_s: float, t_s: float, x_r, v_r, a_r, pos, vel, u, current,
-                    controller: Controller) -> list:
-    """Advance the physics over one period (inputs held) and return the period's row (run_columns order)."""
-    table_pos, table_vel = plant.table_positions(), plant.table_velocities()
-    plant.step(nsub)
-    table_acc = [(v1 - v0) / period_s for v1, v0 in zip(plant.table_velocities(), table_vel)]
-    row = [t_s]
-    for k in range(len(pos)):
-        row += (x_r[k], v_r[k], a_r[k], pos[k], vel[k], table_pos[k], table_vel[k], table_acc[k],
-                x_r[k] - pos[k], x_r[k] - table_pos[k], u[k], current[k])
-    row += controller.signals()
-    return row
-
-
-def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sensor: Sensor,
+def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sensor: Encoder,
                     trajectory: Trajectory, duration_s: float, disturbance_N: Sequence[float],
                     sinks: Sequence[Sink], info: dict | None = None,
                     period_s: float = CONTROL_PERIOD_S, block_steps: int = 5000) -> RunResult:
@@ -114,7 +99,8 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
 
     Args:
         plant: the MuJoCo feed drive (reset here).
-        controller: computes force commands [N] (reset here).
+        controller: computes force commands [N] (reset here): compiled, or any Controller of
+            Python AxisControllers (slower).
         drive: force command -> current.
         sensor: plant -> measurement.
         trajectory: the reference (held at its last point after its end).
@@ -125,107 +111,163 @@ def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sens
         period_s: control period T [s].
         block_steps: rows per block handed to the sinks.
     """
-    nsub = physics_substeps(plant.timestep_s, period_s)
-    n_steps = round(duration_s / period_s)
-    columns = run_columns(AXES, controller.signal_names)
+    return run_variants([plant], [controller], drive, sensor, trajectory, duration_s, [disturbance_N], [sinks],
+                        [info or {}], period_s, block_steps, snapshots=True)[0]
 
-    plant.reset()
-    controller.reset()
+
+def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller], drive: Drive, sensor: Encoder,
+                 trajectory: Trajectory, duration_s: float, disturbances_N: Sequence[Sequence[float]],
+                 sinks: Sequence[Sequence[Sink]], infos: Sequence[dict], period_s: float = CONTROL_PERIOD_S,
+                 block_steps: int = 5000, threads: int = 1, snapshots: bool = False) -> list[RunResult]:
+    """Run variants of one run together: each its own plant (own MjModel and MjData), controller
+    (the same compiled law, its own gains), disturbance and sinks; the drive, the sensor and their
+    noise, the trajectory and the duration shared. A variant gives bit for bit the rows it gives
+    alone. Returns each variant's result, in order.
+
+    Args:
+        threads: threads stepping the variants (each a group of them).
+        snapshots: send joint positions to the sinks every SNAPSHOT_EVERY_STEPS periods.
+        The others as :func:`run_closed_loop`, one per variant where a sequence.
+    """
+    n = len(plants)
+    compiled = all(isinstance(c, CompiledController) for c in controllers)
+    if not compiled and n != 1:
+        raise ValueError("a batch runs compiled controllers; a controller in Python runs alone")
+    if compiled and len({(c.law, c.signal_names) for c in controllers}) != 1:
+        raise ValueError("the variants of a batch run one compiled law, with the same signals")
+    nsub = physics_substeps(plants[0].timestep_s, period_s)
+    n_steps = round(duration_s / period_s)
+    columns = run_columns(AXES, controllers[0].signal_names)
+
+    for plant, controller, disturbance in zip(plants, controllers, disturbances_N):
+        plant.reset()
+        controller.reset()
+        plant.set_disturbance(disturbance)
     drive.reset()
     sensor.reset()
-    plant.set_disturbance(disturbance_N)
-    for sink in sinks:
-        sink.open(columns, dict(info or {}))
+    for variant_sinks, info in zip(sinks, infos):
+        for sink in variant_sinks:
+            sink.open(columns, dict(info))
 
-    block = np.empty((block_steps, len(columns)))
-    snap_times: list[float] = []
-    snap_qpos: list[np.ndarray] = []
-    done = rows = 0
-    status, message, signal_name = "ok", "", None
-
-    def flush() -> None:
-        nonlocal done, rows
-        n, rows = rows, 0       # counted before writing: an interrupt inside a write never repeats it
-        done += n
-        if n:
-            for sink in sinks:
-                sink.write(block[:n])
-        if snap_times:
-            times, qpos = np.array(snap_times), np.array(snap_qpos)
-            for sink in sinks:
-                sink.write_snapshots(times, qpos)
-            snap_times.clear()
-            snap_qpos.clear()
-
-    tracking_bound = TRACKING_ERROR_BOUND_M if controller.tracks_reference else math.inf
-    limits = [lim * (1.0 - 1e-9) for lim in drive.current_limits_A]
-    saturated = [0] * len(limits)
-    saturation_steps = round(SATURATION_LIMIT_S / period_s)
+    tracking = TRACKING_ERROR_BOUND_M if controllers[0].tracks_reference else math.inf
+    cfg = _configuration(plants[0], nsub, period_s, drive, sensor, tracking, SNAPSHOT_EVERY_STEPS if snapshots else 0)
+    variants = np.zeros(n, kernel.variant_dtype(len(AXES), drive.profile.delay_steps)).view(np.recarray)
+    variants["ended"] = -1
+    ptrs = kernel.pointers([(p.model, p.data) for p in plants])
+    rows = np.zeros((n, block_steps, len(columns)))
+    nq = plants[0].model.nq
+    snaps = np.zeros((n, block_steps // SNAPSHOT_EVERY_STEPS + 1 if snapshots else 0, nq))
+    stop_flag = np.zeros(1, dtype=np.int64)
+    groups = np.array_split(np.arange(n), max(1, min(threads, n)))
+    if compiled:
+        law = controllers[0].law
+        block = kernel.compiled_block(law)
+        gains = np.stack([c.gains() for c in controllers])
+        states = np.stack([c.initial_state() for c in controllers])
+        data = controllers[0].data
+        announce_compiling(block, f"the {law.name} control period")
+    recorded = np.zeros(n, dtype=np.int64)     # periods recorded per variant
+    messages = [""] * n
     stop: list[str] = []
-    with signals_stop_the_loop(stop):
+    status_of_stop: dict[str, str] = {}
+    pool = ThreadPoolExecutor(len(groups)) if compiled else None
+
+    def run_group(group: np.ndarray, loop_tail: tuple) -> int:
+        lo, hi = group[0], group[-1] + 1
+        loop = (cfg, ptrs[lo:hi], variants[lo:hi], *loop_tail[:4], rows[lo:hi], snaps[lo:hi], *loop_tail[4:])
+        if compiled:
+            return block(gains[lo:hi], states[lo:hi], data, loop)
+        axes = _axes_of(controllers[0])
+        return kernel.run_block(axes, axes, None, loop)
+
+    with signals_stop_the_loop(stop, stop_flag):
         try:
             for start in range(0, n_steps, block_steps):
                 nb = min(block_steps, n_steps - start)
                 t = (start + np.arange(nb)) * period_s
-                ref_pos, ref_vel, ref_acc = (r.T.tolist() for r in trajectory.sample(t))
-                for j in range(nb):
-                    if stop:
-                        break
-                    x_r, v_r, a_r = ref_pos[j], ref_vel[j], ref_acc[j]
-                    if (start + j) % SNAPSHOT_EVERY_STEPS == 0:
-                        snap_times.append(t[j])
-                        snap_qpos.append(plant.data.qpos.copy())
-                    pos, vel = sensor.measure(plant)
-                    u = controller.update(x_r, v_r, a_r, pos, vel)
-                    why = divergence_reason(pos, x_r, u, tracking_bound)
-                    if why is not None:
-                        status, message = "diverged", f"simulation diverged at t = {t[j]:.4f} s: {why}"
-                        break
-                    current = drive.apply(u, plant)
-                    for k, (c, lim) in enumerate(zip(current, limits)):
-                        saturated[k] = saturated[k] + 1 if not -lim < c < lim else 0
-                    if max(saturated) >= saturation_steps:
-                        status = "diverged"
-                        message = saturation_message(t[j], saturated.index(max(saturated)), drive.current_limits_A)
-                        break
-                    block[j] = step_and_record(plant, nsub, period_s, t[j], x_r, v_r, a_r, pos, vel, u, current,
-                                               controller)
-                    rows += 1
-                flush()
-                warnings = plant.warnings()
-                if status == "ok" and warnings:
-                    status = "diverged"
-                    message = (f"simulation unstable before t = {(done * period_s):.4f} s: "
-                               f"MuJoCo warning {', '.join(warnings)}")
-                if status != "ok" or stop:
+                ref = np.ascontiguousarray(np.stack([r.T for r in trajectory.sample(t)], axis=1))
+                tail = (t, ref, sensor.noise.rows(nb), drive.noise.rows(nb), start, stop_flag)
+                running = variants["ended"] < 0
+                variants["snapshots"] = 0
+                if pool is not None:
+                    counts = [f.result() for f in [pool.submit(run_group, g, tail) for g in groups]]
+                else:
+                    counts = [run_group(groups[0], tail)]
+                for group, count in zip(groups, counts):
+                    for i in group[running[group]]:
+                        ended = variants["ended"][i]
+                        mine = count if ended < 0 else ended - start
+                        recorded[i] += mine
+                        for sink in sinks[i] if mine > 0 else ():
+                            sink.write(rows[i, :mine])
+                        if snapshots and variants["snapshots"][i]:
+                            first = (-start) % SNAPSHOT_EVERY_STEPS
+                            times = t[first::SNAPSHOT_EVERY_STEPS][:variants["snapshots"][i]]
+                            for sink in sinks[i]:
+                                sink.write_snapshots(times, snaps[i, :len(times)].copy())
+                        if ended >= 0:
+                            messages[i] = stop_message(variants[i], period_s, drive.current_limits_A)
+                        elif plants[i].warnings():
+                            variants["ended"][i] = start + mine
+                            messages[i] = (f"simulation unstable before t = {(recorded[i] * period_s):.4f} s: "
+                                           f"MuJoCo warning {', '.join(plants[i].warnings())}")
+                if stop or stop_flag[0] or (variants["ended"] >= 0).all():
                     break
-            if status == "ok" and stop:
-                status, signal_name = "interrupted", stop[0]
         except KeyboardInterrupt as exc:    # outside the main thread, signals arrive as exceptions
-            flush()
-            status, signal_name = "interrupted", getattr(exc, "signal_name", "SIGINT")
-        except ArithmeticError as exc:      # e.g. an overflow inside a control law
-            flush()
-            status = "diverged"
-            message = f"simulation diverged at t = {done * period_s:.4f} s: {type(exc).__name__} ({exc})"
+            stop_flag[0] = 1
+            stop.append(getattr(exc, "signal_name", "SIGINT"))
+        except ArithmeticError as exc:      # e.g. an overflow inside a control law written in Python
+            status_of_stop["diverged"] = f"{type(exc).__name__} ({exc})"
         finally:
-            if status == "interrupted":
-                message = f"interrupted by {signal_name} at t = {done * period_s:.4f} s"
-            for sink in sinks:
-                sink.close(status)
-    return RunResult(status, done, message, signal_name)
+            if pool is not None:
+                pool.shutdown(wait=True)
+            results = []
+            for i in range(n):
+                if variants["ended"][i] >= 0:
+                    result = RunResult("diverged", int(recorded[i]), messages[i])
+                elif status_of_stop:
+                    result = RunResult("diverged", int(recorded[i]), f"simulation diverged at t = "
+                                       f"{recorded[i] * period_s:.4f} s: {status_of_stop['diverged']}")
+                elif stop:
+                    result = RunResult("interrupted", int(recorded[i]),
+                                       f"interrupted by {stop[0]} at t = {recorded[i] * period_s:.4f} s", stop[0])
+                else:
+                    result = RunResult("ok", int(recorded[i]))
+                for sink in sinks[i]:
+                    sink.close(result.status)
+                results.append(result)
+    return results
+
+
+def _configuration(plant: FeedDrive, nsub: int, period_s: float, drive: Drive, sensor: Encoder,
+                   tracking_bound_m: float, snapshot_every: int) -> np.ndarray:
+    """The period's constants (twin.kernel.config_dtype) for variants of ``plant``'s model."""
+    cfg = kernel.new_config(plant, nsub, period_s)
+    cfg["tracking_bound_m"], cfg["saturation_steps"] = tracking_bound_m, round(SATURATION_LIMIT_S / period_s)
+    cfg["snapshot_every"] = snapshot_every
+    sensor.configure(cfg)
+    drive.configure(cfg)
+    return cfg
+
+
+def _axes_of(controller: Controller) -> np.ndarray:
+    """The controller's axis laws as a (1, axes) object array: the ``gains`` of the interpreted block."""
+    axes = np.empty((1, len(controller.axes)), dtype=object)
+    axes[0, :] = list(controller.axes.values())
+    return axes
 
 
 @contextlib.contextmanager
-def signals_stop_the_loop(stop: list[str]):
-    """While the loop runs, SIGINT and SIGTERM only ask it to stop at the next period, so that
-    no block is cut in half and every sink is closed with what was simulated."""
+def signals_stop_the_loop(stop: list[str], flag: np.ndarray):
+    """While the loop runs, SIGINT and SIGTERM only ask it to stop at the next period (``flag``,
+    which the compiled periods read), so that every sink is closed with what was simulated."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def request_stop(signum, frame):
         stop.append(signal.Signals(signum).name)
+        flag[0] = 1
 
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -355,6 +355,12 @@ class FeedDrive:
                              f"{amp:g} {unit[0]}, {periods:g} per revolution, phase {phase:g} rad"))
         return rows
 
+    def layout(self) -> dict[str, list[int]]:
+        """Where each axis lives in the compiled model (per axis): the rotor's qpos and dof
+        addresses, the slide's, and the motor's control index (twin.kernel reads the state there)."""
+        return {"rotor_qpos": list(self._rotor_qpos), "rotor_dof": list(self._rotor_dof),
+                "slide_qpos": list(self._slide_qpos), "slide_dof": list(self._slide_dof), "ctrl": list(self._ctrl)}
+
     @property
     def current_loop_in_model(self) -> bool:
         """Whether the MJCF's motors carry the drive's current loop (a filter actuator, act = the current)."""

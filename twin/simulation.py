@@ -14,7 +14,6 @@ from pathlib import Path
 from control import DEFAULT_PARAMS_FILE, Controller, ControlParams, make_controller
 from control.open_loop import NAME as OPEN_LOOP
 from control.open_loop import open_loop
-from control.ops import SCALAR, ScalarOps
 from control.registry import gains_of
 from control.smc import SMCConstants, SMCGains
 from twin.drive import Drive
@@ -28,7 +27,7 @@ from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
 from twin.profiles import PROFILES, Profile
 from twin.recorder import Sink
 from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
-from twin.sensors import Encoder, Sensor
+from twin.sensors import Encoder
 from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
 from twin.variation import (
     CONSTANT_PREFIX,
@@ -106,16 +105,13 @@ class Setup:
     disturbance_N: tuple[float, ...]
     profile: Profile
     drive: Drive
-    sensor: Sensor
+    sensor: Encoder
     duration_s: float
     excitation: Excitation | None = None
 
 
-def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
-    """Load and check the model, parameters and trajectory of ``config`` (raises TwinError).
-
-    ``ops`` is the maths of the sensor and drive: ``SCALAR`` for a run, ``ARRAY`` for a batch.
-    """
+def prepare(config: RunConfig) -> Setup:
+    """Load and check the model, parameters and trajectory of ``config`` (raises TwinError)."""
     if config.scenario not in SCENARIOS:
         raise ParameterError(f"unknown scenario '{config.scenario}' (choose from {', '.join(SCENARIOS)})")
     scenario = SCENARIOS[config.scenario]
@@ -163,8 +159,8 @@ def prepare(config: RunConfig, ops: ScalarOps = SCALAR) -> Setup:
         profile = dataclasses.replace(profile, drive=dataclasses.replace(profile.drive, current_loop_hz=0.0))
     sensor_rng, drive_rng = child_generators(config.seed, 2)
     drive = Drive([params.plant[axis].Kmu for axis in AXES], [p.current_limit_A for p in plant.params],
-                  profile.drive, CONTROL_PERIOD_S, drive_rng, ops)
-    sensor = Encoder(profile.sensing, [p.lead_m for p in plant.params], CONTROL_PERIOD_S, sensor_rng, ops)
+                  profile.drive, CONTROL_PERIOD_S, drive_rng)
+    sensor = Encoder(profile.sensing, [p.lead_m for p in plant.params], CONTROL_PERIOD_S, sensor_rng)
     base = Setup(dataclasses.replace(config, variation=()), scenario, plant, params,
                  config.params or DEFAULT_PARAMS_FILE, preset, trajectory, disturbance, profile, drive, sensor,
                  duration, excitation)
@@ -232,18 +228,18 @@ def describe_run(setup: Setup) -> dict:
     }
 
 
-def build_controller(setup: Setup, ops: ScalarOps = SCALAR) -> Controller:
+def build_controller(setup: Setup) -> Controller:
     """The controller ``setup.config`` names, with the run's parameters, preset and drive limits
     (the open-loop one with the run's excitation; it runs alone, not in a batch)."""
     if setup.config.controller == OPEN_LOOP:
-        if ops is not SCALAR or setup.excitation is None:
+        if setup.excitation is None:
             raise ParameterError(f"the {OPEN_LOOP} controller runs a single simulation with its --excitation "
                                  "(twin.run), not a batch or a sweep")
         currents = setup.excitation.currents_A
         return open_loop(setup.excitation.t_s.tolist(), {axis: currents[:, k].tolist() for k, axis in enumerate(AXES)},
                          setup.params.plant, CONTROL_PERIOD_S)
     return make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
-                           dict(zip(AXES, setup.drive.force_limits_N)), setup.preset, ops)
+                           dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
 
 
 def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None = None,

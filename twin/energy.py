@@ -21,7 +21,6 @@ import math
 from typing import Protocol
 
 import numpy as np
-from scipy.integrate import trapezoid
 
 
 class ElectricalAxis(Protocol):
@@ -62,7 +61,7 @@ def motion_power_W(p: ElectricalAxis, vel_m_s: np.ndarray, acc_m_s2: np.ndarray)
 
 def motion_energy_J(p: ElectricalAxis, t_s: np.ndarray, vel_m_s: np.ndarray, acc_m_s2: np.ndarray) -> float:
     """Eq. (31): the energy [J] of a motion, from its velocity and acceleration samples."""
-    return float(trapezoid(motion_power_W(p, vel_m_s, acc_m_s2), t_s))
+    return float(np.trapezoid(motion_power_W(p, vel_m_s, acc_m_s2), t_s))
 
 
 def electrical_power_W(p: ElectricalAxis, current_A: np.ndarray, vel_m_s: np.ndarray) -> np.ndarray:
@@ -77,7 +76,7 @@ def electrical_energy_J(p: ElectricalAxis, t_s: np.ndarray, current_A: np.ndarra
     power = electrical_power_W(p, current_A, vel_m_s)
     if not regeneration:
         power = np.maximum(power, 0.0)
-    return float(trapezoid(power, t_s))
+    return float(np.trapezoid(power, t_s))
 
 
 def motion_current_A(p: ElectricalAxis, vel_m_s: np.ndarray, acc_m_s2: np.ndarray) -> np.ndarray:

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import BPoly, make_lsq_spline
 
 from twin.errors import TrajectoryError
 from twin.plant import AXES
@@ -88,7 +87,7 @@ def _reversal(x: float, v: float, duration_s: float) -> tuple[float, float, floa
 
 
 # Knots (t [s], (x [m], v [m/s], a [m/s^2])) of the nominal trajectory, per axis. Between knots
-# the position is the quintic matching x, v, a at both ends (scipy BPoly.from_derivatives), so the
+# the position is the quintic matching x, v, a at both ends (QuinticHermite), so the
 # acceleration is continuous. Start and stop segments of 0.4 s reach 100 mm/s with a smooth
 # (3*tau^2 - 2*tau^3) velocity ramp (0.375 m/s^2 peak); x1 reverses once in 0.8 s at its far end,
 # x2 starts 0.2 s later and reverses twice in 0.4 s (0.785 m/s^2), so the tool traces a loop.
@@ -118,6 +117,56 @@ _NOMINAL_KNOTS: dict[str, list[tuple[float, tuple[float, float, float]]]] = {
 }
 
 
+class QuinticHermite:
+    """The piecewise quintic through knots with given position, velocity and acceleration (what
+    scipy's ``BPoly.from_derivatives`` builds; written out here because importing
+    scipy.interpolate would double the start-up time of every run).
+
+    On each segment ``[t_i, t_i+1]`` of length h, with ``s = (t - t_i)/h``, the position is
+    ``sum(c_n s^n)``, n = 0..5, the quintic Hermite polynomial of the two knots' (x, v*h, a*h^2).
+    Outside the knots the end segments continue.
+
+    Args:
+        t_s: knot times [s], increasing.
+        derivatives: per knot, (x [m], v [m/s], a [m/s^2]).
+        order: the derivative this curve evaluates (0 position, 1 velocity, 2 acceleration).
+    """
+
+    def __init__(self, t_s: np.ndarray, derivatives: Sequence[Sequence[float]], order: int = 0):
+        self.t_s, self.order = np.asarray(t_s, dtype=float), order
+        k = np.asarray(derivatives, dtype=float)
+        h = np.diff(self.t_s)
+        x0, v0, a0 = k[:-1, 0], k[:-1, 1] * h, k[:-1, 2] * h * h
+        x1, v1, a1 = k[1:, 0], k[1:, 1] * h, k[1:, 2] * h * h
+        dx = x1 - x0
+        self._h = h
+        self._coefficients = np.stack([                 # the quintic Hermite basis, per segment
+            x0, v0, a0 / 2.0,
+            10.0 * dx - 6.0 * v0 - 4.0 * v1 - (3.0 * a0 - a1) / 2.0,
+            -15.0 * dx + 8.0 * v0 + 7.0 * v1 + (3.0 * a0 - 2.0 * a1) / 2.0,
+            6.0 * dx - 3.0 * v0 - 3.0 * v1 - (a0 - a1) / 2.0,
+        ], axis=1)
+
+    def derivative(self, n: int = 1) -> QuinticHermite:
+        """The same curve's n-th time derivative."""
+        other = object.__new__(QuinticHermite)
+        other.__dict__.update(self.__dict__, order=self.order + n)
+        return other
+
+    def __call__(self, t_s: np.ndarray) -> np.ndarray:
+        t = np.asarray(t_s, dtype=float)
+        segment = np.clip(np.searchsorted(self.t_s, t, side="right") - 1, 0, len(self._h) - 1)
+        h = self._h[segment]
+        s = (t - self.t_s[segment]) / h
+        c = self._coefficients[segment]                 # c[..., n] multiplies s^n
+        for _ in range(self.order):                     # d/ds: n*c_n s^(n-1)
+            c = c[..., 1:] * np.arange(1, c.shape[-1])
+        value = np.zeros_like(s)
+        for n in range(c.shape[-1] - 1, -1, -1):        # Horner
+            value = value * s + c[..., n]
+        return value / h**self.order
+
+
 def _from_knots(name: str, knots: dict[str, list[tuple[float, tuple[float, float, float]]]],
                 speed: float) -> Trajectory:
     """Quintic-Hermite trajectory through ``knots``, traversed ``speed`` times faster."""
@@ -125,8 +174,7 @@ def _from_knots(name: str, knots: dict[str, list[tuple[float, tuple[float, float
     duration = 0.0
     for axis in AXES:
         t = np.array([k[0] for k in knots[axis]]) / speed
-        derivs = [[x, v * speed, a * speed**2] for _, (x, v, a) in knots[axis]]
-        p = BPoly.from_derivatives(t, derivs)
+        p = QuinticHermite(t, [[x, v * speed, a * speed**2] for _, (x, v, a) in knots[axis]])
         pos.append(p)
         vel.append(p.derivative(1))
         acc.append(p.derivative(2))
@@ -257,6 +305,7 @@ def smooth_fit(t: np.ndarray, y: np.ndarray):
     intervals = max(1, round((t[-1] - t[0]) / spacing))
     inner = np.linspace(t[0], t[-1], intervals + 1)[1:-1]
     knots = np.r_[[t[0]] * 6, inner, [t[-1]] * 6]
+    from scipy.interpolate import make_lsq_spline     # only CSV trajectories need it (0.4 s to import)
     return make_lsq_spline(t, y, knots, k=5)
 
 

@@ -20,6 +20,7 @@ from twin.errors import ParameterError, TwinError
 from twin.loop import RunResult, run_variants
 from twin.metrics import MetricsSink
 from twin.plant import AXES, CONTROL_PERIOD_S
+from twin.recorder import Sink
 from twin.simulation import RunConfig, Setup, build_controller, describe_run, prepare, report_of, vary
 
 
@@ -33,7 +34,8 @@ def _shared(configs: Sequence[RunConfig]) -> RunConfig:
 
 
 def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 256, block_steps: int = 5000,
-              progress: Callable[[int], None] | None = None) -> list[tuple[RunResult, dict]]:
+              progress: Callable[[int], None] | None = None,
+              sinks: Callable[[int], Sequence[Sink]] | None = None) -> list[tuple[RunResult, dict]]:
     """Simulate the variants ``configs`` together; return each one's result and metrics report.
 
     Every variant is checked before anything runs; they are then prepared and simulated
@@ -46,6 +48,8 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
         batch_size: most variants simulated at once.
         block_steps: control periods per block of rows.
         progress: called with the number of variants finished after each batch.
+        sinks: more sinks for the variant of a given index (e.g. a MemorySink to keep its rows);
+            by default a variant's rows only go to its metrics.
 
     Returns:
         (RunResult, report) per config, in order, as twin.simulation.run returns them; after an
@@ -60,7 +64,8 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
     out: list[tuple[RunResult, dict]] = []
     for start in range(0, len(configs), batch_size):
         chunk = [vary(base, c.variation) for c in configs[start:start + batch_size]]
-        results = _run_chunk(base, chunk, nthread or os.cpu_count() or 1, block_steps)
+        extra = [list(sinks(start + i)) if sinks else [] for i in range(len(chunk))]
+        results = _run_chunk(base, chunk, nthread or os.cpu_count() or 1, block_steps, extra)
         out += results
         if progress is not None:
             progress(len(out))
@@ -78,8 +83,8 @@ def _checked_variant(base: Setup, variation: Sequence[tuple[str, float]], index:
         raise type(exc)(f"variant {index} ({where}): {exc}") from None
 
 
-def _run_chunk(base: Setup, setups: Sequence[Setup], nthread: int,
-               block_steps: int) -> list[tuple[RunResult, dict]]:
+def _run_chunk(base: Setup, setups: Sequence[Setup], nthread: int, block_steps: int,
+               extra_sinks: Sequence[list[Sink]]) -> list[tuple[RunResult, dict]]:
     # Variants that do not change the model share the base plant: each gets its own state.
     plants, seen = [], set()
     for s in setups:
@@ -88,6 +93,7 @@ def _run_chunk(base: Setup, setups: Sequence[Setup], nthread: int,
     metrics = [MetricsSink(AXES, {p.name: p for p in s.plant.params}, CONTROL_PERIOD_S) for s in setups]
     infos = [describe_run(s) for s in setups]
     results = run_variants(plants, [build_controller(s) for s in setups], base.drive, base.sensor, base.trajectory,
-                           base.duration_s, [s.disturbance_N for s in setups], [[m] for m in metrics], infos,
+                           base.duration_s, [s.disturbance_N for s in setups],
+                           [[m, *extra] for m, extra in zip(metrics, extra_sinks)], infos,
                            CONTROL_PERIOD_S, block_steps, threads=nthread)
     return [(r, report_of(info, r, m)) for info, r, m in zip(infos, results, metrics)]

@@ -305,7 +305,7 @@ def smooth_fit(t: np.ndarray, y: np.ndarray):
     intervals = max(1, round((t[-1] - t[0]) / spacing))
     inner = np.linspace(t[0], t[-1], intervals + 1)[1:-1]
     knots = np.r_[[t[0]] * 6, inner, [t[-1]] * 6]
-    from scipy.interpolate import make_lsq_spline     # only CSV trajectories need it (0.4 s to import)
+    from scipy.interpolate import make_lsq_spline  # only CSV trajectories need it (0.4 s to import)
     return make_lsq_spline(t, y, knots, k=5)
 
 

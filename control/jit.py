@@ -107,12 +107,12 @@ _announced = False
 
 
 def announce_compiling(dispatcher, what: str) -> None:
-    """Say once per process, on one line of stderr, that ``dispatcher`` is being compiled (its cache
-    has no entry yet: the first run after an install or an edit)."""
+    """Say once per process, on one line of stderr, that ``dispatcher`` is about to be compiled: its
+    cache has no entry yet (the first run after an install or an edit), or it is not cached."""
     global _announced
     cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
-    index = getattr(cache_file, "_index_path", None)
-    if _announced or dispatcher.signatures or index is None or os.path.exists(index):
+    index = getattr(cache_file, "_index_path", None)     # None: not cached, compiled in each process
+    if _announced or dispatcher.signatures or (index is not None and os.path.exists(index)):
         return
     _announced = True
     print(f"compiling {what} (once after an install or an edit, a few seconds)...", file=sys.stderr, flush=True)

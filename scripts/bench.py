@@ -1,21 +1,27 @@
-"""What a control period costs against MuJoCo's own stepping, for single runs and for batches.
+"""What a control period costs against MuJoCo's own stepping, for single runs, whole processes and batches.
 
-Single runs, in one process, on the shipped model, for the run's number of control periods:
+Single runs, in one process, on the shipped model and the machine model, for the run's number of
+control periods:
 
-- closed loop, per controller: ``twin.simulation.run`` with sensing, controller, drive, recording
-  to memory (MemorySink) and metrics, no renders or recordings;
+- closed loop, per controller: ``twin.simulation.run`` (the compiled period: sensing, law, drive,
+  bounds, the row; the metrics; no recording);
 - bare: the same run's physics alone, ``mj_step(m, d, nsub)`` once per control period with the
-  currents the closed loop applied replayed (the engine's cost for the run's physics steps, called
-  as any closed loop must call it);
+  currents the closed loop applied replayed (the engine's cost for the run's physics steps);
 
-with the ratio closed loop / bare (target 1.3), the real-time factor and the process's peak
-resident memory; then the cost of each part of a period (timeit), which says where the time goes.
+with the ratio closed loop / bare (target 1.10), the real-time factor and the process's peak
+resident memory.
+
+Whole processes, as a user starts them: ``python -m twin.run --duration 120 --no-render`` against a
+process that only loads the model and calls ``mj_step`` for the same steps (target 1.25), the start
+of a ``--duration 0.01`` run with a warm compile cache (target 0.8 s), and ``python -m twin.sweep``
+of 64 variants of 2 s on 2 threads against a process stepping ``mujoco.batch.Batch`` with 64 copies
+(target 1.5).
 
 Batches: the throughput in simulated control periods per second of single runs one after another
-against ``twin.batch.run_batch`` on 1 and 2 threads (target: 1.6x on 2 cores), and the batch's
-closed loop against its bare physics (``Batch.step``).
+against ``twin.batch.run_batch`` on 1 and 2 threads, and the batch's closed loop against its bare
+physics (``Batch.step`` of the same number of copies; target 1.25).
 
-    python scripts/bench.py [--duration 2.6] [--repeat 3] [--variants 128] [--out docs/performance.md]
+    python scripts/bench.py [--duration 2.6] [--repeat 3] [--variants 64] [--out docs/performance.md]
 
 Prints the tables and the JSON, and writes them to ``--out``.
 """
@@ -23,7 +29,6 @@ Prints the tables and the JSON, and writes them to ``--out``.
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import os
 import platform
@@ -32,17 +37,16 @@ import subprocess
 import sys
 import tempfile
 import time
-import timeit
 from pathlib import Path
 
 import mujoco
 import mujoco.batch
+import numba
 import numpy as np
 
 from control import CONTROLLERS
 from twin.batch import run_batch
-from twin.loop import divergence_reason, step_and_record
-from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL
+from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
 from twin.recorder import MemorySink
 from twin.report import DOCS, markdown_table, provenance, write_report
 from twin.simulation import RunConfig, build_controller, prepare, run
@@ -58,17 +62,18 @@ def timed_run(controller: str, duration_s: float, model: Path = DEFAULT_MODEL) -
     physics of the same run, i.e. mj_step(m, d, nsub) once per period replaying its currents."""
     setup = prepare(RunConfig(controller=controller, duration_s=duration_s, model=model))
     law, memory = build_controller(setup), MemorySink()
-    start = time.perf_counter()
-    result, _ = run(setup, [memory], law)
-    loop_s = time.perf_counter() - start
+    result, _ = run(setup, [memory], law)      # the currents to replay (and the compile cache warm)
     if result.status != "ok":
         raise SystemExit(f"bench: {controller} {result.status}: {result.message}")
+    start = time.perf_counter()
+    run(setup, [], law)
+    loop_s = time.perf_counter() - start
     plant = setup.plant
     currents = list(zip(*(memory[f"{axis}/current_A"].tolist() for axis in AXES)))
     plant.reset()
     plant.set_disturbance(setup.disturbance_N)
     model, data, nsub, ctrl = plant.model, plant.data, plant.substeps, plant.data.ctrl
-    first, second = (ix.ctrl for ix in plant._index)
+    first, second = plant.layout()["ctrl"]
     step = mujoco.mj_step
     start = time.perf_counter()
     for i1, i2 in currents:
@@ -78,28 +83,48 @@ def timed_run(controller: str, duration_s: float, model: Path = DEFAULT_MODEL) -
     return loop_s, time.perf_counter() - start
 
 
-def period_parts_us(controller: str, number: int = 20000) -> dict[str, float]:
-    """The cost of each part of one control period [us], each timed alone in a steady state."""
-    setup = prepare(RunConfig(controller=controller, duration_s=1.0))
-    law, plant, sensor, drive = build_controller(setup), setup.plant, setup.sensor, setup.drive
-    ref = ([0.0] * 2, [0.0] * 2, [0.0] * 2)
-    pos, vel = sensor.measure(plant)
-    u = law.update(*ref, pos, vel)
-    current = drive.apply(u, plant)
-    block = np.empty((4, len(step_and_record(plant, plant.substeps, CONTROL_PERIOD_S, 0.0, *ref, pos, vel, u,
-                                             current, law))))
-    parts = {
-        "mj_step (physics)": lambda: mujoco.mj_step(plant.model, plant.data, plant.substeps),
-        "sensor": lambda: sensor.measure(plant),
-        "controller": lambda: law.update(*ref, pos, vel),
-        "divergence checks": lambda: divergence_reason(pos, ref[0], u),
-        "drive": lambda: drive.apply(u, plant),
-        "row (table state, record)": lambda: block.__setitem__(1, step_and_record(
-            frozen, plant.substeps, CONTROL_PERIOD_S, 0.0, *ref, pos, vel, u, current, law)),
+def process_times(duration_s: float, repeat: int, tmp: Path) -> dict:
+    """Wall times [s] of whole processes (best of ``repeat``): twin.run for ``duration_s`` without renders,
+    a process that only loads the model and steps it as long, and twin.run for 0.01 s (warm cache)."""
+    nsub = FeedDrive(DEFAULT_MODEL).substeps
+    periods = round(duration_s / CONTROL_PERIOD_S)
+    bare = ("import mujoco\n"
+            f"m = mujoco.MjModel.from_xml_path({str(DEFAULT_MODEL)!r}); d = mujoco.MjData(m)\n"
+            f"for _ in range({periods}): mujoco.mj_step(m, d, {nsub})\n")
+    commands = {
+        "twin.run": [sys.executable, "-m", "twin.run", "--duration", f"{duration_s:g}", "--no-render"],
+        "bare": [sys.executable, "-c", bare],
+        "twin.run 0.01 s": [sys.executable, "-m", "twin.run", "--duration", "0.01", "--no-render"],
     }
-    frozen = copy.copy(plant)               # the same plant, its step a no-op: the row's own cost
-    frozen.step = lambda nstep: None
-    return {name: min(timeit.repeat(f, number=number, repeat=3)) / number * 1e6 for name, f in parts.items()}
+    return {name: _best_wall_s(command, repeat, tmp) for name, command in commands.items()}
+
+
+def sweep_times(variants: int, duration_s: float, repeat: int, tmp: Path) -> dict:
+    """Wall times [s] (best of ``repeat``) of ``python -m twin.sweep`` of ``variants`` mass factors on 2
+    threads, and of a process stepping mujoco.batch.Batch with as many copies as long."""
+    nsub = FeedDrive(DEFAULT_MODEL).substeps
+    periods = round(duration_s / CONTROL_PERIOD_S)
+    bare = ("import mujoco, mujoco.batch\n"
+            f"m = mujoco.MjModel.from_xml_path({str(DEFAULT_MODEL)!r}); b = mujoco.batch.Batch(m, {variants}, 2)\n"
+            "b.bind('ctrl')[:] = 0.5\n"
+            f"for _ in range({periods}): b.step(nstep={nsub})\n")
+    commands = {
+        "twin.sweep": [sys.executable, "-m", "twin.sweep", "--vary", f"mass=0.8:1.2:{variants}", "--duration",
+                       f"{duration_s:g}", "--threads", "2", "--out", str(tmp / "sweep.csv")],
+        "bare batch": [sys.executable, "-c", bare],
+    }
+    return {name: _best_wall_s(command, repeat, tmp) for name, command in commands.items()}
+
+
+def _best_wall_s(command: list[str], repeat: int, cwd: Path) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        proc = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise SystemExit(f"bench: {' '.join(command[:4])} failed: {proc.stderr.strip()}")
+        best = min(best, time.perf_counter() - start)
+    return best
 
 
 def batch_throughput(controller: str, variants: int, duration_s: float, singles: int) -> dict:
@@ -116,6 +141,7 @@ def batch_throughput(controller: str, variants: int, duration_s: float, singles:
     out = {"variants": variants, "duration_s": duration_s, "singles_timed": singles,
            "single_periods_per_s": single, "batch_periods_per_s": {}, "bare_batch_periods_per_s": {}}
     model = mujoco.MjModel.from_xml_path(str(DEFAULT_MODEL))
+    nsub = FeedDrive(DEFAULT_MODEL).substeps
     for threads in (1, 2):
         start = time.perf_counter()
         run_batch(configs, nthread=threads, batch_size=variants)
@@ -124,7 +150,7 @@ def batch_throughput(controller: str, variants: int, duration_s: float, singles:
         batch.bind("ctrl")[:] = 0.5
         start = time.perf_counter()
         for _ in range(periods):
-            batch.step(nstep=2)
+            batch.step(nstep=nsub)
         out["bare_batch_periods_per_s"][threads] = variants * periods / (time.perf_counter() - start)
     return out
 
@@ -165,13 +191,30 @@ def soak(duration_s: float, tmp: Path) -> dict:
             "files_MB": {f.name: f.stat().st_size / 1e6 for f in (tmp / "soak.rrd", tmp / "soak.mcap")}}
 
 
+BEFORE = {
+    "commit": "75a03ff",
+    "closed_loop_us": {"asmc": 31.06, "asmcig": 29.39, "smcu": 31.88, "asmcu": 33.03, "cascade": 27.54},
+    "ratio": {"asmc": 2.27, "asmcig": 2.14, "smcu": 2.34, "asmcu": 2.42, "cascade": 2.01},
+    "machine_ratio": {"asmc": 2.11, "asmcig": 2.24, "smcu": 2.43, "asmcu": 2.48, "cascade": 2.12},
+    "batch_closed_to_bare_2_threads": 3.55,
+}
+"""What this script measured before the period was compiled (the laws and the loop in Python), at the
+commit named, on the same 2-core machine: the figures the new ones stand next to."""
+TARGETS = {"single": 1.10, "process": 1.25, "start_s": 0.8, "sweep": 1.5, "batch": 1.25}
+"""The targets of issue 13 (ratios to MuJoCo's own stepping; the start in seconds)."""
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=2.6, help="simulated seconds of a single run (default 2.6)")
     p.add_argument("--repeat", type=int, default=3, help="best of this many, interleaved (default 3)")
-    p.add_argument("--variants", type=int, default=128, help="variants of the batch benchmark (default 128)")
-    p.add_argument("--batch-duration", type=float, default=0.5, help="simulated seconds per variant (default 0.5)")
+    p.add_argument("--variants", type=int, default=64, help="variants of the batch benchmark (default 64)")
+    p.add_argument("--batch-duration", type=float, default=2.0, help="simulated seconds per variant (default 2)")
     p.add_argument("--singles", type=int, default=16, help="single runs timed for the batch comparison (default 16)")
+    p.add_argument("--process-duration", type=float, default=120.0,
+                   help="simulated seconds of the whole-process twin.run (default 120)")
+    p.add_argument("--sweep-variants", type=int, default=64, help="variants of the whole-process sweep (default 64)")
+    p.add_argument("--sweep-duration", type=float, default=2.0, help="simulated seconds per sweep variant (default 2)")
     p.add_argument("--soak", type=float, default=600.0,
                    help="simulated seconds of the memory soak with --rrd and --mcap (default 600; 0 skips it)")
     p.add_argument("--out", type=Path, default=DOCS / "performance.md")
@@ -185,56 +228,71 @@ def main(argv: list[str] | None = None) -> int:
             loop_s, bare_s = timed_run(c, args.duration)
             loop[c], bare[c] = min(loop[c], loop_s), min(bare[c], bare_s)
             rss[c] = _peak_rss_MB()
-    rows = [[c, f"{bare[c] / periods * 1e6:.2f}", f"{loop[c] / periods * 1e6:.2f}", f"{loop[c] / bare[c]:.2f}",
-             f"{args.duration / loop[c]:.1f}"] for c in CONTROLLERS]
     machine = {c: [float("inf"), float("inf")] for c in CONTROLLERS}
     for _ in range(args.repeat):
         for c in CONTROLLERS:
             machine[c] = [min(a, b) for a, b in zip(machine[c], timed_run(c, args.duration, MACHINE_MODEL))]
-    machine_rows = [[c, f"{bare[c] / periods * 1e6:.2f}", f"{m[1] / periods * 1e6:.2f}", f"{m[0] / periods * 1e6:.2f}",
-                     f"{m[0] / m[1]:.2f}", f"{args.duration / m[0]:.1f}"] for c, m in machine.items()]
-    parts = {c: period_parts_us(c) for c in ("asmcu", "cascade")}
-    part_names = list(parts["asmcu"])
-    part_rows = [[name, *(f"{parts[c][name]:.2f}" for c in parts)] for name in part_names]
-    part_rows.append(["sum", *(f"{sum(parts[c].values()):.2f}" for c in parts)])
     batch = batch_throughput("asmcu", args.variants, args.batch_duration, args.singles)
+    with tempfile.TemporaryDirectory() as tmp:
+        processes = process_times(args.process_duration, args.repeat, Path(tmp))
+        sweep = sweep_times(args.sweep_variants, args.sweep_duration, args.repeat, Path(tmp))
+        long_run = soak(args.soak, Path(tmp)) if args.soak > 0 else None
+    result: dict = {
+        "machine": {"cpus": os.cpu_count(), "machine": platform.machine(), "processor": _cpu_name(),
+                    "python": platform.python_version(), "mujoco": mujoco.__version__, "numba": numba.__version__},
+        "single": {"duration_s": args.duration, "periods": periods, "substeps": nsub, "repeat": args.repeat,
+                   "bare_s": bare, "closed_loop_s": loop, "ratio": {c: loop[c] / bare[c] for c in CONTROLLERS},
+                   "real_time_factor": {c: args.duration / loop[c] for c in CONTROLLERS}, "peak_rss_MB": rss},
+        "machine_model": {"bare_s": {c: m[1] for c, m in machine.items()},
+                          "closed_loop_s": {c: m[0] for c, m in machine.items()},
+                          "ratio": {c: m[0] / m[1] for c, m in machine.items()}},
+        "process_s": {"duration_s": args.process_duration, **processes},
+        "sweep_s": {"variants": args.sweep_variants, "duration_s": args.sweep_duration, **sweep},
+        "batch": batch,
+        "soak": long_run,
+        "before": BEFORE,
+        "targets": TARGETS,
+    }
+    us = 1e6 / periods
+    rows = [[c, f"{bare[c] * us:.2f}", f"{loop[c] * us:.2f}", f"{(loop[c] - bare[c]) * us:.2f}",
+             f"{loop[c] / bare[c]:.3f}", f"{BEFORE['ratio'][c]:.2f}", f"{args.duration / loop[c]:.1f}"]
+            for c in CONTROLLERS]
+    machine_rows = [[c, f"{m[1] * us:.2f}", f"{m[0] * us:.2f}", f"{m[0] / m[1]:.3f}",
+                     f"{BEFORE['machine_ratio'][c]:.2f}", f"{args.duration / m[0]:.1f}"] for c, m in machine.items()]
     single = batch["single_periods_per_s"]
     batch_rows = [["single runs, one after another", "1", f"{single:,.0f}", "1.00", "-"]]
     for threads in (1, 2):
         closed, bare_b = batch["batch_periods_per_s"][threads], batch["bare_batch_periods_per_s"][threads]
         batch_rows.append([f"run_batch, {args.variants} variants", str(threads), f"{closed:,.0f}",
-                           f"{closed / single:.2f}", f"{bare_b / closed:.2f}"])
-    with tempfile.TemporaryDirectory() as tmp:
-        long_run = soak(args.soak, Path(tmp)) if args.soak > 0 else None
-    result: dict = {
-        "machine": {"cpus": os.cpu_count(), "machine": platform.machine(), "processor": _cpu_name(),
-                    "python": platform.python_version(), "mujoco": mujoco.__version__},
-        "single": {"duration_s": args.duration, "periods": periods, "substeps": nsub, "repeat": args.repeat,
-                   "bare_s": bare, "closed_loop_s": loop, "ratio": {c: loop[c] / bare[c] for c in CONTROLLERS},
-                   "real_time_factor": {c: args.duration / loop[c] for c in CONTROLLERS}, "peak_rss_MB": rss},
-        "machine_model": {"bare_s": {c: m[1] for c, m in machine.items()},
-                          "closed_loop_s": {c: m[0] for c, m in machine.items()}},
-        "period_parts_us": parts,
-        "batch": batch,
-        "soak": long_run,
-    }
+                           f"{closed / single:.2f}", f"{bare_b / closed:.3f}"])
+    process_rows = [
+        [f"`python -m twin.run --duration {args.process_duration:g} --no-render`", f"{processes['twin.run']:.2f}",
+         f"{processes['bare']:.2f}", f"{processes['twin.run'] / processes['bare']:.3f}", f"{TARGETS['process']}"],
+        [f"`python -m twin.sweep --vary mass=0.8:1.2:{args.sweep_variants} --duration {args.sweep_duration:g} "
+         "--threads 2`", f"{sweep['twin.sweep']:.2f}", f"{sweep['bare batch']:.2f}",
+         f"{sweep['twin.sweep'] / sweep['bare batch']:.3f}", f"{TARGETS['sweep']}"],
+    ]
     lines = [
         "# Performance", "",
         provenance(" ".join(["python scripts/bench.py", *(sys.argv[1:] if argv is None else argv)]))
-        + f" Machine: {_cpu_name()}, {os.cpu_count()} cores.", "",
+        + f" Machine: {_cpu_name()}, {os.cpu_count()} cores; numba {numba.__version__}.", "",
+        *verdict(result), "",
         f"## Single runs: {args.duration:g} s simulated ({periods} control periods of {nsub} physics steps), "
         f"best of {args.repeat}", "",
-        *markdown_table(["controller", "bare physics [us/period]", "closed loop [us/period]", "ratio",
-                         "real-time factor"], rows), "",
+        f"\"before\" is this script's ratio at commit {BEFORE['commit']}, when the laws and the loop ran in Python "
+        "(same machine).", "",
+        *markdown_table(["controller", "bare physics [us/period]", "closed loop [us/period]",
+                         "around the physics [us/period]", "ratio", "ratio before", "real-time factor"], rows), "",
         f"Peak resident memory of this process after all the single runs: {max(rss.values()):.0f} MB.", "",
         "## The machine model (`models/feed_drive_xy_machine.xml`), the same runs", "",
         "Axial compliance, LuGre and cogging elements (six passive dcmotors, two with LuGre state) and a current-loop "
-        "filter on each motor, against the Table 1 plant's bare physics of the same controller:", "",
-        *markdown_table(["controller", "Table 1 bare [us/period]", "machine bare [us/period]",
-                         "machine closed loop [us/period]", "ratio", "real-time factor"], machine_rows), "",
-        "## Where a period's time goes (us, each part timed alone)", "",
-        *markdown_table(["part", *parts], part_rows), "",
-        *explain_gap(result), "",
+        "filter on each motor:", "",
+        *markdown_table(["controller", "machine bare [us/period]", "machine closed loop [us/period]", "ratio",
+                         "ratio before", "real-time factor"], machine_rows), "",
+        f"## Whole processes, best of {args.repeat} (the bare processes only load the model and step it as long)", "",
+        *markdown_table(["process", "wall [s]", "bare [s]", "ratio", "target"], process_rows), "",
+        f"Start of `python -m twin.run --duration 0.01 --no-render` with a warm compile cache: "
+        f"{processes['twin.run 0.01 s']:.2f} s (target {TARGETS['start_s']} s).", "",
         f"## Batches: ASMCU, {args.variants} mass variants of {args.batch_duration:g} s", "",
         *markdown_table(["", "threads", "control periods / s", "throughput vs single", "closed loop / bare batch"],
                         batch_rows), "",
@@ -254,31 +312,31 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def explain_gap(result: dict) -> list[str]:
-    """What the measured figures say about the 1.3x target, in words (every number measured)."""
-    ratio, parts = result["single"]["ratio"], result["period_parts_us"]["asmcu"]
-    met = [c for c, r in ratio.items() if r <= 1.3]
-    physics = parts["mj_step (physics)"]
-    python = sum(v for k, v in parts.items() if k != "mj_step (physics)")
-    budget = 0.3 * physics
+def verdict(result: dict) -> list[str]:
+    """Each target of issue 13 against what was measured, in words (every number measured)."""
+    ratio = result["single"]["ratio"]
+    worst = max(ratio, key=ratio.get)
+    process = result["process_s"]["twin.run"] / result["process_s"]["bare"]
+    start = result["process_s"]["twin.run 0.01 s"]
+    sweep = result["sweep_s"]["twin.sweep"] / result["sweep_s"]["bare batch"]
     batch = result["batch"]
-    threads = max(batch["batch_periods_per_s"], key=batch["batch_periods_per_s"].get)
-    best = batch["batch_periods_per_s"][threads] / batch["single_periods_per_s"]
-    closed_to_bare = batch["bare_batch_periods_per_s"][threads] / batch["batch_periods_per_s"][threads]
+    inside = batch["bare_batch_periods_per_s"][2] / batch["batch_periods_per_s"][2]
+
+    def met(value: float, target: float) -> str:
+        return "met" if value <= target else "NOT met"
+
     return [
-        "Target (issue 7): a closed loop costs at most 1.3x the bare physics of the same run. "
-        f"Met by {', '.join(met) if met else 'no controller'}; the ratios are "
-        f"{min(ratio.values()):.2f} ({min(ratio, key=ratio.get)}) to {max(ratio.values()):.2f} "
-        f"({max(ratio, key=ratio.get)}). Of ASMCU's period, the physics is {physics:.1f} us and the Python around "
-        f"it {python:.1f} us: the control law {parts['controller']:.1f} us (two axes; eqs. 4-22 as small "
-        f"functions on floats), recording the row {parts['row (table state, record)']:.1f} us, the sensor "
-        f"{parts['sensor']:.1f} us, the drive {parts['drive']:.1f} us and the checks "
-        f"{parts['divergence checks']:.1f} us, plus the loop that calls them. 1.3x would leave {budget:.1f} us for all "
-        "of that, less than the control law alone takes in CPython; meeting it needs the period compiled (the laws "
-        "in C through mjcb_control, or numba), which the twin has not done, because its laws are one Python code for "
-        "single runs and batches. A batch pays that Python once per period for all its variants: "
-        f"{best:.2f}x the throughput of single runs, its closed loop {closed_to_bare:.2f}x its own bare physics "
-        "(below).",
+        "Targets (issue 13), each measured below:", "",
+        f"- closed loop / bare `mj_step` of the same run, every controller: at most {ratio[worst]:.3f} ({worst}); "
+        f"target {TARGETS['single']}: {met(ratio[worst], TARGETS['single'])}.",
+        f"- whole `twin.run` process / a process that only steps the model: {process:.3f}; target "
+        f"{TARGETS['process']}: {met(process, TARGETS['process'])}.",
+        f"- start of a 0.01 s run, warm cache: {start:.2f} s; target {TARGETS['start_s']} s: "
+        f"{met(start, TARGETS['start_s'])}.",
+        f"- whole `twin.sweep` process / a process stepping `mujoco.batch.Batch`: {sweep:.3f}; target "
+        f"{TARGETS['sweep']}: {met(sweep, TARGETS['sweep'])}.",
+        f"- the batch's closed loop / its bare `Batch.step`, 2 threads: {inside:.3f}; target {TARGETS['batch']}: "
+        f"{met(inside, TARGETS['batch'])}.",
     ]
 
 

@@ -72,8 +72,9 @@ def test_reproduce_bad_input_is_one_line(tmp_path):
 def test_bench_script(tmp_path):
     out = tmp_path / "performance.md"
     _script("bench.py", "--duration", "0.05", "--repeat", "1", "--variants", "4", "--singles", "1",
-            "--batch-duration", "0.05", "--soak", "0.2", "--out", str(out))
+            "--batch-duration", "0.05", "--process-duration", "0.05", "--sweep-variants", "2", "--sweep-duration",
+            "0.05", "--soak", "0.2", "--out", str(out))
     text = out.read_text()
-    for needle in ("| asmcu |", "| cascade |", "Target (issue 7)", "run_batch, 4 variants", "Memory of a 0.2 s run",
-                   '"peak_rss_MB"'):
+    for needle in ("| asmcu |", "| cascade |", "Targets (issue 13)", "run_batch, 4 variants", "Memory of a 0.2 s run",
+                   '"peak_rss_MB"', "python -m twin.sweep --vary mass=0.8:1.2:2", "ratio before"):
         assert needle in text

@@ -129,114 +129,158 @@ def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller],
         snapshots: send joint positions to the sinks every SNAPSHOT_EVERY_STEPS periods.
         The others as :func:`run_closed_loop`, one per variant where a sequence.
     """
-    n = len(plants)
-    compiled = all(isinstance(c, CompiledController) for c in controllers)
-    if not compiled and n != 1:
-        raise ValueError("a batch runs compiled controllers; a controller in Python runs alone")
-    if compiled and len({(c.law, c.signal_names) for c in controllers}) != 1:
-        raise ValueError("the variants of a batch run one compiled law, with the same signals")
     nsub = physics_substeps(plants[0].timestep_s, period_s)
-    n_steps = round(duration_s / period_s)
-    columns = run_columns(AXES, controllers[0].signal_names)
-
     for plant, controller, disturbance in zip(plants, controllers, disturbances_N):
         plant.reset()
         controller.reset()
         plant.set_disturbance(disturbance)
     drive.reset()
     sensor.reset()
+    run = _Variants(plants, controllers, drive, sensor, nsub, period_s, block_steps, threads, snapshots)
     for variant_sinks, info in zip(sinks, infos):
         for sink in variant_sinks:
-            sink.open(columns, dict(info))
+            sink.open(run.columns, dict(info))
 
-    tracking = TRACKING_ERROR_BOUND_M if controllers[0].tracks_reference else math.inf
-    cfg = _configuration(plants[0], nsub, period_s, drive, sensor, tracking, SNAPSHOT_EVERY_STEPS if snapshots else 0)
-    variants = np.zeros(n, kernel.variant_dtype(len(AXES), drive.profile.delay_steps)).view(np.recarray)
-    variants["ended"] = -1
-    ptrs = kernel.pointers([(p.model, p.data) for p in plants])
-    rows = np.zeros((n, block_steps, len(columns)))
-    nq = plants[0].model.nq
-    snaps = np.zeros((n, block_steps // SNAPSHOT_EVERY_STEPS + 1 if snapshots else 0, nq))
-    stop_flag = np.zeros(1, dtype=np.int64)
-    groups = np.array_split(np.arange(n), max(1, min(threads, n)))
-    if compiled:
-        law = controllers[0].law
-        block = kernel.compiled_block(law)
-        gains = np.stack([c.gains() for c in controllers])
-        states = np.stack([c.initial_state() for c in controllers])
-        data = controllers[0].data
-        announce_compiling(block, f"the {law.name} control period")
-    recorded = np.zeros(n, dtype=np.int64)     # periods recorded per variant
-    messages = [""] * n
     stop: list[str] = []
-    status_of_stop: dict[str, str] = {}
-    pool = ThreadPoolExecutor(len(groups)) if compiled else None
-
-    def run_group(group: np.ndarray, loop_tail: tuple) -> int:
-        lo, hi = group[0], group[-1] + 1
-        loop = (cfg, ptrs[lo:hi], variants[lo:hi], *loop_tail[:4], rows[lo:hi], snaps[lo:hi], *loop_tail[4:])
-        if compiled:
-            return block(gains[lo:hi], states[lo:hi], data, loop)
-        axes = _axes_of(controllers[0])
-        return kernel.run_block(axes, axes, None, loop)
-
-    with signals_stop_the_loop(stop, stop_flag):
+    failure = ""
+    with signals_stop_the_loop(stop, run.stop_flag), run.threads():
         try:
+            n_steps = round(duration_s / period_s)
             for start in range(0, n_steps, block_steps):
-                nb = min(block_steps, n_steps - start)
-                t = (start + np.arange(nb)) * period_s
-                ref = np.ascontiguousarray(np.stack([r.T for r in trajectory.sample(t)], axis=1))
-                tail = (t, ref, sensor.noise.rows(nb), drive.noise.rows(nb), start, stop_flag)
-                running = variants["ended"] < 0
-                variants["snapshots"] = 0
-                if pool is not None:
-                    counts = [f.result() for f in [pool.submit(run_group, g, tail) for g in groups]]
-                else:
-                    counts = [run_group(groups[0], tail)]
-                for group, count in zip(groups, counts):
-                    for i in group[running[group]]:
-                        ended = variants["ended"][i]
-                        mine = count if ended < 0 else ended - start
-                        recorded[i] += mine
-                        for sink in sinks[i] if mine > 0 else ():
-                            sink.write(rows[i, :mine])
-                        if snapshots and variants["snapshots"][i]:
-                            first = (-start) % SNAPSHOT_EVERY_STEPS
-                            times = t[first::SNAPSHOT_EVERY_STEPS][:variants["snapshots"][i]]
-                            for sink in sinks[i]:
-                                sink.write_snapshots(times, snaps[i, :len(times)].copy())
-                        if ended >= 0:
-                            messages[i] = stop_message(variants[i], period_s, drive.current_limits_A)
-                        elif plants[i].warnings():
-                            variants["ended"][i] = start + mine
-                            messages[i] = (f"simulation unstable before t = {(recorded[i] * period_s):.4f} s: "
-                                           f"MuJoCo warning {', '.join(plants[i].warnings())}")
-                if stop or stop_flag[0] or (variants["ended"] >= 0).all():
+                run.block(start, min(block_steps, n_steps - start), trajectory, sinks)
+                if stop or run.stop_flag[0] or not run.running().any():
                     break
-        except KeyboardInterrupt as exc:    # outside the main thread, signals arrive as exceptions
-            stop_flag[0] = 1
+        except KeyboardInterrupt as exc:    # a signal the handlers did not see: stop the threads' periods
+            run.stop_flag[0] = 1
             stop.append(getattr(exc, "signal_name", "SIGINT"))
         except ArithmeticError as exc:      # e.g. an overflow inside a control law written in Python
-            status_of_stop["diverged"] = f"{type(exc).__name__} ({exc})"
+            failure = f"{type(exc).__name__} ({exc})"
         finally:
-            if pool is not None:
-                pool.shutdown(wait=True)
-            results = []
-            for i in range(n):
-                if variants["ended"][i] >= 0:
-                    result = RunResult("diverged", int(recorded[i]), messages[i])
-                elif status_of_stop:
-                    result = RunResult("diverged", int(recorded[i]), f"simulation diverged at t = "
-                                       f"{recorded[i] * period_s:.4f} s: {status_of_stop['diverged']}")
-                elif stop:
-                    result = RunResult("interrupted", int(recorded[i]),
-                                       f"interrupted by {stop[0]} at t = {recorded[i] * period_s:.4f} s", stop[0])
-                else:
-                    result = RunResult("ok", int(recorded[i]))
-                for sink in sinks[i]:
+            results = run.results(stop[0] if stop else None, failure)
+            for result, variant_sinks in zip(results, sinks):
+                for sink in variant_sinks:
                     sink.close(result.status)
-                results.append(result)
     return results
+
+
+class _Variants:
+    """The arrays twin.kernel runs a block of periods on, for every variant, and what Python does
+    with them between blocks (the reference and noise in, the rows and snapshots out, the warnings)."""
+
+    def __init__(self, plants: Sequence[FeedDrive], controllers: Sequence[Controller], drive: Drive, sensor: Encoder,
+                 nsub: int, period_s: float, block_steps: int, threads: int, snapshots: bool):
+        n = len(plants)
+        self.compiled = all(isinstance(c, CompiledController) for c in controllers)
+        if not self.compiled and n != 1:
+            raise ValueError("a batch runs compiled controllers; a controller in Python runs alone")
+        if self.compiled and len({(c.law, c.signal_names) for c in controllers}) != 1:
+            raise ValueError("the variants of a batch run one compiled law, with the same signals")
+        self.plants, self.controllers, self.drive, self.sensor = plants, controllers, drive, sensor
+        self.period_s, self.snapshots = period_s, snapshots
+        self.columns = run_columns(AXES, controllers[0].signal_names)
+        tracking = TRACKING_ERROR_BOUND_M if controllers[0].tracks_reference else math.inf
+        self.cfg = _configuration(plants[0], nsub, period_s, drive, sensor, tracking,
+                                  SNAPSHOT_EVERY_STEPS if snapshots else 0)
+        self.variants = np.zeros(n, kernel.variant_dtype(len(AXES), drive.profile.delay_steps)).view(np.recarray)
+        self.variants["ended"] = -1
+        self.ptrs = kernel.pointers([(p.model, p.data) for p in plants])
+        self.rows = np.zeros((n, block_steps, len(self.columns)))
+        self.snaps = np.zeros((n, block_steps // SNAPSHOT_EVERY_STEPS + 1 if snapshots else 0, plants[0].model.nq))
+        self.stop_flag = np.zeros(1, dtype=np.int64)
+        """Set (by a signal handler) to stop every thread's block at its next period."""
+        self.groups = np.array_split(np.arange(n), max(1, min(threads, n)))
+        self.recorded = np.zeros(n, dtype=np.int64)     # periods recorded per variant
+        self.messages = [""] * n
+        self._pool: ThreadPoolExecutor | None = None
+        if self.compiled:
+            law = controllers[0].law
+            self._block = kernel.compiled_block(law)
+            self._gains = np.stack([c.gains() for c in controllers])
+            self._states = np.stack([c.initial_state() for c in controllers])
+            announce_compiling(self._block, f"the {law.name} control period")
+        else:
+            self._axes = np.empty((1, len(controllers[0].axes)), dtype=object)
+            self._axes[0, :] = list(controllers[0].axes.values())
+
+    def running(self) -> np.ndarray:
+        return self.variants["ended"] < 0
+
+    @contextlib.contextmanager
+    def threads(self):
+        """The thread pool of the compiled blocks (none for a law in Python: it runs in this thread)."""
+        if self.compiled:
+            self._pool = ThreadPoolExecutor(len(self.groups))
+        try:
+            yield
+        finally:
+            if self._pool is not None:
+                self._pool.shutdown(wait=True)
+
+    def block(self, start: int, nb: int, trajectory: Trajectory, sinks: Sequence[Sequence[Sink]]) -> None:
+        """Run periods ``start`` to ``start + nb - 1`` and hand each variant's rows to its sinks."""
+        t = (start + np.arange(nb)) * self.period_s
+        ref = np.ascontiguousarray(np.stack([r.T for r in trajectory.sample(t)], axis=1))
+        tail = (t, ref, self.sensor.noise.rows(nb), self.drive.noise.rows(nb))
+        running = self.running()
+        self.variants["snapshots"] = 0
+        if self._pool is not None:
+            futures = [self._pool.submit(self._run_group, group, start, tail) for group in self.groups]
+            try:
+                counts = [f.result() for f in futures]
+            except KeyboardInterrupt:       # let the threads stop at their next period, keep what they ran
+                self.stop_flag[0] = 1
+                counts = [f.result() for f in futures]
+                self._record(start, t, running, counts, sinks)
+                raise
+        else:
+            counts = [self._run_group(self.groups[0], start, tail)]
+        self._record(start, t, running, counts, sinks)
+
+    def _run_group(self, group: np.ndarray, start: int, tail: tuple) -> int:
+        lo, hi = group[0], group[-1] + 1
+        loop = (self.cfg, self.ptrs[lo:hi], self.variants[lo:hi], *tail, self.rows[lo:hi], self.snaps[lo:hi], start,
+                self.stop_flag)
+        if self.compiled:
+            return self._block(self._gains[lo:hi], self._states[lo:hi], self.controllers[0].data, loop)
+        return kernel.run_block(self._axes, self._axes, None, loop)
+
+    def _record(self, start: int, t: np.ndarray, running: np.ndarray, counts: Sequence[int],
+                sinks: Sequence[Sequence[Sink]]) -> None:
+        """Each running variant's rows (up to where it stopped) and snapshots to its sinks; its warnings."""
+        for group, count in zip(self.groups, counts):
+            for i in group[running[group]]:
+                ended = self.variants["ended"][i]
+                mine = count if ended < 0 else ended - start
+                self.recorded[i] += mine
+                for sink in sinks[i] if mine > 0 else ():
+                    sink.write(self.rows[i, :mine])
+                taken = self.variants["snapshots"][i]
+                if taken:
+                    times = t[(-start) % SNAPSHOT_EVERY_STEPS::SNAPSHOT_EVERY_STEPS][:taken]
+                    for sink in sinks[i]:
+                        sink.write_snapshots(times, self.snaps[i, :taken].copy())
+                if ended >= 0:
+                    self.messages[i] = stop_message(self.variants[i], self.period_s, self.drive.current_limits_A)
+                elif self.plants[i].warnings():
+                    self.variants["ended"][i] = start + mine
+                    self.messages[i] = (f"simulation unstable before t = {(self.recorded[i] * self.period_s):.4f} s: "
+                                        f"MuJoCo warning {', '.join(self.plants[i].warnings())}")
+
+    def results(self, signal_name: str | None, failure: str) -> list[RunResult]:
+        """How each variant ended: stopped by a bound or a warning, by a failure of the law, by a signal, or ok."""
+        out = []
+        for i, periods in enumerate(self.recorded.tolist()):
+            t_s = periods * self.period_s
+            if self.variants["ended"][i] >= 0:
+                out.append(RunResult("diverged", periods, self.messages[i]))
+            elif failure:
+                out.append(RunResult("diverged", periods, f"simulation diverged at t = {t_s:.4f} s: {failure}"))
+            elif signal_name:
+                out.append(RunResult("interrupted", periods, f"interrupted by {signal_name} at t = {t_s:.4f} s",
+                                     signal_name))
+            else:
+                out.append(RunResult("ok", periods))
+        return out
 
 
 def _configuration(plant: FeedDrive, nsub: int, period_s: float, drive: Drive, sensor: Encoder,
@@ -248,13 +292,6 @@ def _configuration(plant: FeedDrive, nsub: int, period_s: float, drive: Drive, s
     sensor.configure(cfg)
     drive.configure(cfg)
     return cfg
-
-
-def _axes_of(controller: Controller) -> np.ndarray:
-    """The controller's axis laws as a (1, axes) object array: the ``gains`` of the interpreted block."""
-    axes = np.empty((1, len(controller.axes)), dtype=object)
-    axes[0, :] = list(controller.axes.values())
-    return axes
 
 
 @contextlib.contextmanager

@@ -21,7 +21,7 @@ Batches: the throughput in simulated control periods per second of single runs o
 against ``twin.batch.run_batch`` on 1 and 2 threads, and the batch's closed loop against its bare
 physics (``Batch.step`` of the same number of copies; target 1.25).
 
-    python scripts/bench.py [--duration 2.6] [--repeat 3] [--variants 64] [--out docs/performance.md]
+    python scripts/bench.py [--duration 2.6] [--repeat 5] [--variants 64] [--out docs/performance.md]
 
 Prints the tables and the JSON, and writes them to ``--out``.
 """
@@ -46,6 +46,7 @@ import numpy as np
 
 from control import CONTROLLERS
 from twin.batch import run_batch
+from twin.loop import _Variants
 from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
 from twin.recorder import MemorySink
 from twin.report import DOCS, markdown_table, provenance, write_report
@@ -81,6 +82,23 @@ def timed_run(controller: str, duration_s: float, model: Path = DEFAULT_MODEL) -
         ctrl[second] = i2
         step(model, data, nsub)
     return loop_s, time.perf_counter() - start
+
+
+def period_without_physics_us(controller: str, duration_s: float, repeat: int) -> float:
+    """The compiled period alone [us]: the closed loop's blocks run with MuJoCo's steps left out
+    (nsub = 0), best of ``repeat``: what the twin adds to the physics, free of the physics' own
+    run-to-run spread (which the ratios above carry)."""
+    setup = prepare(RunConfig(controller=controller, duration_s=duration_s))
+    periods = round(duration_s / CONTROL_PERIOD_S)
+    best = float("inf")
+    for _ in range(repeat):
+        variants = _Variants([setup.plant], [build_controller(setup)], setup.drive, setup.sensor, 0,
+                             CONTROL_PERIOD_S, periods, 1, False)
+        with variants.threads():
+            start = time.perf_counter()
+            variants.block(0, periods, setup.trajectory, [[]])
+            best = min(best, time.perf_counter() - start)
+    return best / periods * 1e6
 
 
 def process_times(duration_s: float, repeat: int, tmp: Path) -> dict:
@@ -207,7 +225,7 @@ TARGETS = {"single": 1.10, "process": 1.25, "start_s": 0.8, "sweep": 1.5, "batch
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=2.6, help="simulated seconds of a single run (default 2.6)")
-    p.add_argument("--repeat", type=int, default=3, help="best of this many, interleaved (default 3)")
+    p.add_argument("--repeat", type=int, default=5, help="best of this many, interleaved (default 5)")
     p.add_argument("--variants", type=int, default=64, help="variants of the batch benchmark (default 64)")
     p.add_argument("--batch-duration", type=float, default=2.0, help="simulated seconds per variant (default 2)")
     p.add_argument("--singles", type=int, default=16, help="single runs timed for the batch comparison (default 16)")
@@ -232,6 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     for _ in range(args.repeat):
         for c in CONTROLLERS:
             machine[c] = [min(a, b) for a, b in zip(machine[c], timed_run(c, args.duration, MACHINE_MODEL))]
+    alone = {c: period_without_physics_us(c, args.duration, args.repeat) for c in CONTROLLERS}
     batch = batch_throughput("asmcu", args.variants, args.batch_duration, args.singles)
     with tempfile.TemporaryDirectory() as tmp:
         processes = process_times(args.process_duration, args.repeat, Path(tmp))
@@ -242,7 +261,8 @@ def main(argv: list[str] | None = None) -> int:
                     "python": platform.python_version(), "mujoco": mujoco.__version__, "numba": numba.__version__},
         "single": {"duration_s": args.duration, "periods": periods, "substeps": nsub, "repeat": args.repeat,
                    "bare_s": bare, "closed_loop_s": loop, "ratio": {c: loop[c] / bare[c] for c in CONTROLLERS},
-                   "real_time_factor": {c: args.duration / loop[c] for c in CONTROLLERS}, "peak_rss_MB": rss},
+                   "real_time_factor": {c: args.duration / loop[c] for c in CONTROLLERS}, "peak_rss_MB": rss,
+                   "period_without_physics_us": alone},
         "machine_model": {"bare_s": {c: m[1] for c, m in machine.items()},
                           "closed_loop_s": {c: m[0] for c, m in machine.items()},
                           "ratio": {c: m[0] / m[1] for c, m in machine.items()}},
@@ -254,9 +274,8 @@ def main(argv: list[str] | None = None) -> int:
         "targets": TARGETS,
     }
     us = 1e6 / periods
-    rows = [[c, f"{bare[c] * us:.2f}", f"{loop[c] * us:.2f}", f"{(loop[c] - bare[c]) * us:.2f}",
-             f"{loop[c] / bare[c]:.3f}", f"{BEFORE['ratio'][c]:.2f}", f"{args.duration / loop[c]:.1f}"]
-            for c in CONTROLLERS]
+    rows = [[c, f"{bare[c] * us:.2f}", f"{loop[c] * us:.2f}", f"{alone[c]:.2f}", f"{loop[c] / bare[c]:.3f}",
+             f"{BEFORE['ratio'][c]:.2f}", f"{args.duration / loop[c]:.1f}"] for c in CONTROLLERS]
     machine_rows = [[c, f"{m[1] * us:.2f}", f"{m[0] * us:.2f}", f"{m[0] / m[1]:.3f}",
                      f"{BEFORE['machine_ratio'][c]:.2f}", f"{args.duration / m[0]:.1f}"] for c, m in machine.items()]
     single = batch["single_periods_per_s"]
@@ -282,7 +301,10 @@ def main(argv: list[str] | None = None) -> int:
         f"\"before\" is this script's ratio at commit {BEFORE['commit']}, when the laws and the loop ran in Python "
         "(same machine).", "",
         *markdown_table(["controller", "bare physics [us/period]", "closed loop [us/period]",
-                         "around the physics [us/period]", "ratio", "ratio before", "real-time factor"], rows), "",
+                         "the period without the physics [us]", "ratio", "ratio before", "real-time factor"], rows), "",
+        "The period without the physics is the closed loop's blocks with MuJoCo's steps left out: what the twin "
+        "adds, measured apart from the physics, whose own spread from run to run (a few percent here) the ratios "
+        "carry.", "",
         f"Peak resident memory of this process after all the single runs: {max(rss.values()):.0f} MB.", "",
         "## The machine model (`models/feed_drive_xy_machine.xml`), the same runs", "",
         "Axial compliance, LuGre and cogging elements (six passive dcmotors, two with LuGre state) and a current-loop "
@@ -314,8 +336,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def verdict(result: dict) -> list[str]:
     """Each target of issue 13 against what was measured, in words (every number measured)."""
-    ratio = result["single"]["ratio"]
+    single = result["single"]
+    ratio = single["ratio"]
     worst = max(ratio, key=ratio.get)
+    alone = max(single["period_without_physics_us"].values())
+    physics_us = min(single["bare_s"].values()) / single["periods"] * 1e6
     process = result["process_s"]["twin.run"] / result["process_s"]["bare"]
     start = result["process_s"]["twin.run 0.01 s"]
     sweep = result["sweep_s"]["twin.sweep"] / result["sweep_s"]["bare batch"]
@@ -328,7 +353,8 @@ def verdict(result: dict) -> list[str]:
     return [
         "Targets (issue 13), each measured below:", "",
         f"- closed loop / bare `mj_step` of the same run, every controller: at most {ratio[worst]:.3f} ({worst}); "
-        f"target {TARGETS['single']}: {met(ratio[worst], TARGETS['single'])}.",
+        f"target {TARGETS['single']}: {met(ratio[worst], TARGETS['single'])}. The period without the physics costs "
+        f"{alone:.2f} us at most, {alone / physics_us * 100:.1f} % of the physics' {physics_us:.1f} us.",
         f"- whole `twin.run` process / a process that only steps the model: {process:.3f}; target "
         f"{TARGETS['process']}: {met(process, TARGETS['process'])}.",
         f"- start of a 0.01 s run, warm cache: {start:.2f} s; target {TARGETS['start_s']} s: "

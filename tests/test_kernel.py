@@ -142,9 +142,13 @@ def test_the_cache_falls_back_to_a_writable_directory(tmp_path, monkeypatch):
 
 
 def test_a_cold_cache_says_it_compiles_once_and_a_warm_one_is_silent(tmp_path):
+    """Cold: runs on two worker processes compile once, in the parent, and say so on one line. Warm: silent."""
     env = {**os.environ, jit_module.CACHE_ENV: str(tmp_path / "cache")}
+    many = ("from twin.simulation import RunConfig, run_many\n"
+            "run_many([RunConfig(controller='cascade', duration_s=0.01, seed=s) for s in (0, 1)], processes=2)\n")
     command = [sys.executable, "-m", "twin.run", "--controller", "cascade", "--duration", "0.01", "--no-render"]
-    cold = subprocess.run(command, capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    cold = subprocess.run([sys.executable, "-c", many], capture_output=True, text=True, cwd=tmp_path, env=env,
+                          timeout=300)
     warm = subprocess.run(command, capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
     assert cold.returncode == warm.returncode == 0, cold.stderr + warm.stderr
     assert cold.stderr.count("compiling") == 1 and cold.stderr.count("\n") == 1

@@ -56,7 +56,7 @@ from twin.errors import ParameterError, SimulationError
 from twin.params import load_params
 from twin.plant import AXES
 from twin.scenarios import SCENARIOS
-from twin.simulation import RunConfig, prepare, run
+from twin.simulation import RunConfig, compile_ahead, prepare, run
 from twin.variation import CONSTANT_PREFIX
 
 TARGETS_DIR = Path(__file__).resolve().parent / "targets"
@@ -201,6 +201,7 @@ def calibrate(targets: Targets, params: Path, grid: int = 5, max_evaluations: in
     """Grid, then Nelder-Mead; returns the fit (best constants, J, metrics) and every evaluation.
     The seeds run in parallel on ``processes`` worker processes (kept for the whole search)."""
     workers = min(targets.seeds, processes)
+    compile_ahead([RunConfig(controller=targets.controller, scenario=targets.scenario, params=params)])
     with ProcessPoolExecutor(max_workers=workers, initializer=leave_signals_to_the_parent) as pool:
         try:
             return _search(Objective(targets, params, pool), targets, grid, max_evaluations, progress)

@@ -57,7 +57,7 @@ from twin.paper import (
 from twin.plant import AXES, DEFAULT_MODEL
 from twin.recorder import MemorySink
 from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, prepare, run
+from twin.simulation import RunConfig, compile_ahead, prepare, run
 from twin.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
 from twin.variants import MACHINE_MODEL, VARIANTS, variant_path
 
@@ -145,6 +145,7 @@ def run_jobs(jobs: Sequence[Job], processes: int, progress: bool = True) -> dict
                 out[job.key] = run_job(job)
                 bar.update()
             return out
+        compile_ahead([job.config for job in jobs])
         with ProcessPoolExecutor(max_workers=processes, initializer=leave_signals_to_the_parent) as pool:
             futures = {pool.submit(run_job, job): job.key for job in jobs}
             try:

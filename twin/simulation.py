@@ -274,9 +274,19 @@ def _report(config: RunConfig) -> dict:
     return report
 
 
+def compile_ahead(configs: Sequence[RunConfig]) -> None:
+    """Load the compiled control period of every controller of ``configs`` in this process (with a
+    cold cache: compile it, once) before a process pool forks: the workers inherit it instead of
+    each compiling it, and each announcing it."""
+    for name in dict.fromkeys(c.controller for c in configs):
+        config = next(c for c in configs if c.controller == name)
+        run(prepare(dataclasses.replace(config, duration_s=CONTROL_PERIOD_S, variation=())))
+
+
 def run_many(configs: Sequence[RunConfig], processes: int | None = None) -> list[dict]:
     """Run independent configurations on all cores (one process each); reports in input order."""
     if processes == 1 or len(configs) <= 1:
         return [_report(c) for c in configs]
+    compile_ahead(configs)
     with ProcessPoolExecutor(max_workers=processes or os.cpu_count()) as pool:
         return list(pool.map(_report, configs))

@@ -16,6 +16,7 @@ printed once.
 
 from __future__ import annotations
 
+import gc
 import io
 import multiprocessing
 import os
@@ -114,7 +115,9 @@ class FrameSink(Sink):
         self._worker = context.Process(target=_render_worker, daemon=True,
                                        args=(self.model_path, self.width, self.height, self.camera, self.quality,
                                              self._tasks, self._results))
+        gc.freeze()   # the child's garbage collector then leaves the inherited objects' pages shared
         self._worker.start()
+        gc.unfreeze()
 
     def write(self, block: np.ndarray) -> None:
         """Rows are not rendered; frames come from the snapshots."""

@@ -20,6 +20,7 @@ process (twin.observe), where the viewer's server lives and the pacing is.
 from __future__ import annotations
 
 import dataclasses
+import gc
 import multiprocessing
 import os
 import queue
@@ -151,7 +152,9 @@ class RecorderProcess(Sink):
         self._process = context.Process(target=_writer, daemon=False,
                                         args=(setup, options, tuple(controller_signals), params_text,
                                               self._tasks, self._replies))
+        gc.freeze()   # the child's garbage collector then leaves the inherited objects' pages shared
         self._process.start()
+        gc.unfreeze()
         self.sinks = [self]
         self.errors: list[str] = []
         self._closed = False

@@ -11,7 +11,7 @@ cache are handled by :class:`ProjectCacheLocator`:
 
 - numba keys a cached function on its own source file only: an edit to a law in another file
   would leave a stale compiled period. Here the stamp covers every compiled module of the
-  project (each ``.py`` of control/ and twin/ that imports this module).
+  project (each ``.py`` under control/ and twin/ that imports this module).
 - a read-only install (site-packages owned by root) cannot hold the cache beside the sources:
   the cache then goes to the user's cache directory, or else to the temporary directory.
 """
@@ -41,10 +41,10 @@ def source_stamp() -> str:
     digest = hashlib.sha256()
     marker = b"from control.jit import"
     for package in COMPILED_PACKAGES:
-        for path in sorted((PROJECT_ROOT / package).glob("*.py")):
+        for path in sorted((PROJECT_ROOT / package).rglob("*.py")):
             text = path.read_bytes()
             if marker in text or path.name == "jit.py":
-                digest.update(path.name.encode() + b"\0" + text)
+                digest.update(str(path.relative_to(PROJECT_ROOT)).encode() + b"\0" + text)
     return digest.hexdigest()
 
 
@@ -89,7 +89,7 @@ class ProjectCacheLocator(caching._CacheLocator):
     @classmethod
     def from_function(cls, py_func, py_file: str):
         source = Path(py_file).resolve()
-        if source.parent.parent != PROJECT_ROOT or source.parent.name not in COMPILED_PACKAGES:
+        if not any(source.is_relative_to(PROJECT_ROOT / package) for package in COMPILED_PACKAGES):
             return None     # not ours: numba's own locators decide
         path = cache_directory(str(source.parent))
         return None if path is None else cls(py_func, py_file, path)

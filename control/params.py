@@ -1,4 +1,4 @@
-"""The parameter set every controller is built from (loaded by twin.params from params.toml)."""
+"""The parameter set every controller is built from (loaded by twin.sim.params from params.toml)."""
 
 from __future__ import annotations
 

@@ -42,7 +42,7 @@ CONTROLLERS: dict[str, Builder] = {
 }
 """Controller name -> builder(name, params, period_s, force_limits_N, preset). The closed-loop
 laws; the ``open-loop`` controller (control.open_loop, :data:`OPEN_LOOP`) is built from a current
-profile instead (twin.simulation.build_controller) and only runs alone."""
+profile instead (twin.sim.simulation.build_controller) and only runs alone."""
 
 OPEN_LOOP = OPEN_LOOP_NAME
 """The open-loop controller's name (``--controller open-loop --excitation FILE.csv``)."""

@@ -3,7 +3,7 @@
 Single runs, in one process, on the shipped model and the machine model, for the run's number of
 control periods:
 
-- closed loop, per controller: ``twin.simulation.run`` (the compiled period: sensing, law, drive,
+- closed loop, per controller: ``twin.sim.simulation.run`` (the compiled period: sensing, law, drive,
   bounds, the row; the metrics; no recording);
 - bare: the same run's physics alone, ``mj_step(m, d, nsub)`` once per control period with the
   currents the closed loop applied replayed (the engine's cost for the run's physics steps);
@@ -18,7 +18,7 @@ of 64 variants of 2 s on 2 threads against a process stepping ``mujoco.batch.Bat
 (target 1.5).
 
 Batches: the throughput in simulated control periods per second of single runs one after another
-against ``twin.batch.run_batch`` on 1 and 2 threads, and the batch's closed loop against its bare
+against ``twin.sim.batch.run_batch`` on 1 and 2 threads, and the batch's closed loop against its bare
 physics (``Batch.step`` of the same number of copies; target 1.25).
 
     python scripts/bench.py [--duration 2.6] [--repeat 5] [--variants 64] [--out docs/performance.md]
@@ -45,13 +45,13 @@ import numba
 import numpy as np
 
 from control import CONTROLLERS
-from twin.batch import run_batch
-from twin.loop import _Variants
-from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
-from twin.recorder import MemorySink
-from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, build_controller, prepare, run
-from twin.variants import MACHINE_MODEL
+from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
+from twin.plant.model_files import MACHINE_MODEL
+from twin.sim.batch import run_batch
+from twin.sim.loop import _Variants
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, build_controller, prepare, run
 
 
 def _peak_rss_MB() -> float:

@@ -5,7 +5,7 @@ recording; ``--rrd`` and ``--mcap`` without renders; ``--rrd`` and ``--mcap`` wi
 target: at most 1.5x the run without them). Two measures: the whole command as a user runs it
 (a subprocess, imports included), and the closed-loop run alone (in this process, after set-up,
 until the files are finished), both with the recorders the CLI uses (files: a writer process
-beside the simulation, twin.writer). Prints tables and JSON and writes docs/recording-benchmark.md.
+beside the simulation, twin.record.writer). Prints tables and JSON and writes docs/recording-benchmark.md.
 
     python scripts/bench_recording.py [--duration 10] [--repeat 3]
 """
@@ -23,9 +23,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from twin.recording import RecordingOptions, open_recorders
-from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, build_controller, prepare, run
+from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
+from twin.record.options import RecordingOptions
+from twin.record.writer import open_recorders
+from twin.sim.simulation import RunConfig, build_controller, prepare, run
 
 
 def _timed_run(duration: float, options: RecordingOptions) -> float:

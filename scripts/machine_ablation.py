@@ -19,11 +19,11 @@ from pathlib import Path
 import mujoco
 
 from control import PAPER_CONTROLLERS
-from twin.paper import UM
-from twin.plant import AXES, passive_elements
-from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, prepare, run
-from twin.variants import MACHINE_MODEL
+from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
+from twin.paper.numbers import UM
+from twin.plant.feed_drive import AXES, passive_elements
+from twin.plant.model_files import MACHINE_MODEL
+from twin.sim.simulation import RunConfig, prepare, run
 
 
 def _rigid(spec: mujoco.MjSpec) -> None:

@@ -19,9 +19,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, prepare, run
-from twin.variants import MACHINE_MODEL
+from twin.plant.model_files import MACHINE_MODEL
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 OUT = Path(__file__).resolve().parent.parent / "tests" / "data" / "golden.json"
 BLOCK = 100

@@ -21,10 +21,10 @@ import numpy as np
 from twin.cli import check_distinct_outputs, check_output_path
 from twin.errors import TwinError
 from twin.identify import default_excitation
-from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
-from twin.profiles import PROFILES
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, prepare, run
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
+from twin.plant.profiles import PROFILES
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 
 def make_log(model: Path, out: Path, duration_s: float = 4.0, seed: int = 0, profile: str = "realistic") -> Path:

@@ -2,7 +2,7 @@
 
 Reproduces the plants of Fig. 16 ("Simulation results under changing parameters (Je and Be are
 changed by 10 %)"): the four combinations of Je x 1.1 or x 0.9 and Be x 1.1 or x 0.9, made from
-models/feed_drive_xy.xml by editing its XML elements (twin/variants.py says how, and why not
+models/feed_drive_xy.xml by editing its XML elements (twin/plant/model_files.py says how, and why not
 with MjSpec). The files are committed; rerun this after changing the shipped model.
 
     python scripts/make_variants.py
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import sys
 
-from twin.plant import FeedDrive
-from twin.variants import write_variants
+from twin.plant.feed_drive import FeedDrive
+from twin.plant.model_files import write_variants
 
 
 def main() -> int:

@@ -18,14 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from twin.energy import motion_energy_J
 from twin.identify import default_excitation, fit_eq3, open_loop
-from twin.params import load_params
-from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
-from twin.recorder import MemorySink
-from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, prepare, run
-from twin.trajectory import NAMED
+from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
+from twin.plant.feed_drive import AXES, DEFAULT_MODEL, FeedDrive
+from twin.reference.trajectory import NAMED
+from twin.sim.energy import motion_energy_J
+from twin.sim.params import load_params
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 PAPER_TABLE4_ENERGY_J = 20.9
 """Table 4, ASMC: total energy of the paper's (unavailable) simulation trajectory [J]."""

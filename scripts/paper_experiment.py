@@ -17,10 +17,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from twin.paper import EXPERIMENT_CONTROLLERS, table5, table5_ratios
-from twin.plant import AXES
-from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, run_many
+from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
+from twin.paper.numbers import EXPERIMENT_CONTROLLERS, table5, table5_ratios
+from twin.plant.feed_drive import AXES
+from twin.sim.simulation import RunConfig, run_many
 
 CONTROLLERS = EXPERIMENT_CONTROLLERS
 

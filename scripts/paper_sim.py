@@ -21,11 +21,11 @@ from pathlib import Path
 
 from control import DEFAULT_PARAMS_FILE
 from control.registry import sliding_mode
-from twin.paper import SIM_CONTROLLERS, UM, ratios, table4
-from twin.plant import AXES, CONTROL_PERIOD_S
-from twin.recorder import MemorySink
-from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, prepare, run, run_many
+from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
+from twin.paper.numbers import SIM_CONTROLLERS, UM, ratios, table4
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run, run_many
 
 CONTROLLERS = SIM_CONTROLLERS
 

@@ -20,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from twin.report import DOCS
+from twin.paper.markdown import DOCS
 
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync",

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from control import DEFAULT_PARAMS_FILE
-from twin.plant import DEFAULT_MODEL, FeedDrive
+from twin.plant.feed_drive import DEFAULT_MODEL, FeedDrive
 
 REPO = Path(__file__).resolve().parent.parent
 

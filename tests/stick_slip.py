@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from twin.plant import AxisParams
+from twin.plant.feed_drive import AxisParams
 
 
 def advance(x: float, v: float, F: float, Je: float, Be: float, L: float, duration_s: float) -> tuple[float, float]:

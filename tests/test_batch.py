@@ -1,13 +1,13 @@
-"""Batched variants (twin.batch) are the single runs they stand for, bit for bit."""
+"""Batched variants (twin.sim.batch) are the single runs they stand for, bit for bit."""
 
 from __future__ import annotations
 
 import pytest
 
 from conftest import model_variant
-from twin.batch import run_batch
 from twin.errors import ParameterError
-from twin.simulation import RunConfig, prepare, run
+from twin.sim.batch import run_batch
+from twin.sim.simulation import RunConfig, prepare, run
 
 VARIATIONS = [
     (),

@@ -12,7 +12,7 @@ from conftest import REPO, run_cli
 from control import DEFAULT_PARAMS_FILE
 from twin.calibrate import TARGETS_DIR, calibrated_params_text, load_targets
 from twin.errors import ParameterError
-from twin.params import load_params
+from twin.sim.params import load_params
 
 SHORT = """controller = "asmc"
 scenario = "paper-sim"
@@ -96,8 +96,8 @@ def test_the_output_is_never_an_input(tmp_path):
 def test_batched_constant_variations_equal_single_runs():
     """const.<name> variations (what the calibration's grid runs) give a batched variant its single run's
     metrics bit for bit."""
-    from twin.batch import run_batch
-    from twin.simulation import RunConfig, prepare, run
+    from twin.sim.batch import run_batch
+    from twin.sim.simulation import RunConfig, prepare, run
     configs = [RunConfig(controller="asmcu", scenario="paper-experiment", duration_s=0.3,
                          variation=(("const.eps", f), ("const.varpi", 1 / f))) for f in (0.5, 3.0)]
     batched = run_batch(configs)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from control import CascadeAxis, CascadeGains, CascadeTuning, NominalAxis
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, prepare, run
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 NOMINAL = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76)
 

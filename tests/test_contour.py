@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from twin.contour import contour_error_m, radial_error_m
-from twin.plant import DEFAULT_MODEL, FeedDrive
-from twin.trajectory import (
+from twin.plant.feed_drive import DEFAULT_MODEL, FeedDrive
+from twin.reference.contour import contour_error_m, radial_error_m
+from twin.reference.trajectory import (
     CIRCLE_CENTRE_M,
     CIRCLE_FEED_M_S,
     CIRCLE_RADIUS_M,

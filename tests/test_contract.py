@@ -6,7 +6,7 @@ import pytest
 
 from conftest import model_variant
 from twin.errors import ModelError
-from twin.plant import FeedDrive
+from twin.plant.feed_drive import FeedDrive
 
 
 def _rename_joint(old, new):

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from twin.energy import electrical_energy_J, eq31_coefficients, motion_current_A, motion_energy_J, motion_power_W
-from twin.plant import FeedDrive
-from twin.trajectory import get_trajectory
+from twin.plant.feed_drive import FeedDrive
+from twin.reference.trajectory import get_trajectory
+from twin.sim.energy import electrical_energy_J, eq31_coefficients, motion_current_A, motion_energy_J, motion_power_W
 
 X1 = FeedDrive().params[0]   # the model realises Table 1: Je 88.08, Be 467.2, L 45.5, Kmu 124.76, KE 140, Z 10, Pf 0.43
 

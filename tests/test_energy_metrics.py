@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from twin.energy import motion_power_W
-from twin.plant import FeedDrive
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, prepare, run
+from twin.plant.feed_drive import FeedDrive
+from twin.sim.energy import motion_power_W
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 
 @pytest.fixture(scope="module")

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from stick_slip import advance, tracking_errors
 
-from twin.plant import AXES, CONTROL_PERIOD_S
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, build_controller, prepare, run
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, build_controller, prepare, run
 
 JE, BE, L = 88.08, 467.2, 45.5
 

@@ -12,10 +12,10 @@ import pytest
 from conftest import REPO, run_cli
 from control import OPEN_LOOP, OpenLoopAxis
 from twin.errors import ExcitationError, ParameterError
-from twin.excitation import load_excitation
-from twin.loop import CONTROL_PERIOD_S
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, prepare, run
+from twin.reference.excitation import load_excitation
+from twin.sim.loop import CONTROL_PERIOD_S
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 LIMITS = (10.0, 10.0)
 

@@ -14,15 +14,15 @@ import pytest
 
 from conftest import REPO, model_variant, params_variant, run_cli
 from control import AxisController, Controller, make_controller
-from twin.drive import Drive
 from twin.errors import ModelError, ParameterError
-from twin.loop import run_closed_loop
-from twin.params import load_params
-from twin.plant import FeedDrive
-from twin.profiles import SensingProfile
-from twin.recorder import Sink
-from twin.sensors import Encoder
-from twin.trajectory import get_trajectory
+from twin.plant.drive import Drive
+from twin.plant.feed_drive import FeedDrive
+from twin.plant.profiles import SensingProfile
+from twin.plant.sensors import Encoder
+from twin.reference.trajectory import get_trajectory
+from twin.sim.loop import run_closed_loop
+from twin.sim.params import load_params
+from twin.sim.rows import Sink
 
 
 def test_a_blown_up_controller_stops_the_run_with_a_failure_status(tmp_path):

@@ -12,7 +12,7 @@ import pytest
 
 from conftest import REPO, model_variant
 from twin.frf import PEAK_PROMINENCE_DB, Settings, find_resonances, main, measure
-from twin.plant import CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
+from twin.plant.feed_drive import CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
 
 MACHINE_MODEL = REPO / "models" / "feed_drive_xy_machine.xml"
 STIFFNESS_N_M, DAMPING_N_S_M = 2e8, 2000.0

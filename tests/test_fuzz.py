@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from control import DEFAULT_PARAMS_FILE
 from twin.errors import TwinError
-from twin.params import load_params
-from twin.trajectory import Trajectory, load_csv
+from twin.reference.trajectory import Trajectory, load_csv
+from twin.sim.params import load_params
 
 SETTINGS = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 

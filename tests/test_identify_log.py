@@ -13,7 +13,7 @@ import pytest
 from conftest import REPO, run_cli
 from twin.errors import LogError
 from twin.identify import fit_axis, identify_log, load_log
-from twin.plant import DEFAULT_MODEL, FeedDrive
+from twin.plant.feed_drive import DEFAULT_MODEL, FeedDrive
 
 _spec = importlib.util.spec_from_file_location("make_log", REPO / "scripts" / "make_log.py")
 make_log = importlib.util.module_from_spec(_spec)

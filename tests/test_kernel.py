@@ -1,4 +1,4 @@
-"""The compiled control period (twin.kernel, control.jit): one loop, the same bits however it runs."""
+"""The compiled control period (twin.sim.kernel, control.jit): one loop, the same bits however it runs."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import pytest
 from control import CompiledAxis, CompiledController, CompiledLaw, Controller
 from control import jit as jit_module
 from control.jit import jit
-from twin.batch import run_batch
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, build_controller, prepare, run
+from twin.sim.batch import run_batch
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, build_controller, prepare, run
 
 
 def _rows(config: RunConfig, controller=None) -> tuple[str, np.ndarray]:
@@ -105,7 +105,7 @@ def test_a_users_compiled_law_runs_in_the_compiled_block():
 
 
 def test_two_laws_cannot_share_a_gains_dtype():
-    from twin.kernel import register
+    from twin.sim.kernel import register
     with pytest.raises(ValueError, match="gains dtype of another law"):
         register(CompiledLaw("copy", jit(lambda g, st, data, x_r, v_r, a_r, x, v, out: 0.0), P_GAINS, P_STATE))
 
@@ -144,7 +144,7 @@ def test_the_cache_falls_back_to_a_writable_directory(tmp_path, monkeypatch):
 def test_a_cold_cache_says_it_compiles_once_and_a_warm_one_is_silent(tmp_path):
     """Cold: runs on two worker processes compile once, in the parent, and say so on one line. Warm: silent."""
     env = {**os.environ, jit_module.CACHE_ENV: str(tmp_path / "cache")}
-    many = ("from twin.simulation import RunConfig, run_many\n"
+    many = ("from twin.sim.simulation import RunConfig, run_many\n"
             "run_many([RunConfig(controller='cascade', duration_s=0.01, seed=s) for s in (0, 1)], processes=2)\n")
     command = [sys.executable, "-m", "twin.run", "--controller", "cascade", "--duration", "0.01", "--no-render"]
     cold = subprocess.run([sys.executable, "-c", many], capture_output=True, text=True, cwd=tmp_path, env=env,

@@ -9,13 +9,13 @@ import pytest
 
 from conftest import run_cli
 from control import CONTROLLERS
-from twin.batch import run_batch
 from twin.errors import ParameterError
-from twin.params import load_params
-from twin.plant import COGGING, LUGRE_BRISTLE, LUGRE_LEVELS, FeedDrive, passive_elements
-from twin.scenarios import SCENARIOS
-from twin.simulation import RunConfig, prepare, run
-from twin.variants import MACHINE_MODEL as MACHINE
+from twin.plant.feed_drive import COGGING, LUGRE_BRISTLE, LUGRE_LEVELS, FeedDrive, passive_elements
+from twin.plant.model_files import MACHINE_MODEL as MACHINE
+from twin.reference.scenarios import SCENARIOS
+from twin.sim.batch import run_batch
+from twin.sim.params import load_params
+from twin.sim.simulation import RunConfig, prepare, run
 
 
 @pytest.fixture(scope="module")

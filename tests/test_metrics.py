@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twin.metrics import MetricsSink
-from twin.recorder import run_columns
+from twin.sim.metrics import MetricsSink
+from twin.sim.rows import run_columns
 
 
 def test_block_metrics_equal_whole_run_statistics():

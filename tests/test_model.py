@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from twin.params import load_params
-from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
+from twin.sim.params import load_params
 
 MODELS = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.xml"))
 

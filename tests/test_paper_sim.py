@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, prepare, run
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 
 def _run(**config):

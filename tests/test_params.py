@@ -6,7 +6,7 @@ import pytest
 
 from conftest import params_variant
 from twin.errors import ParameterError
-from twin.params import load_params
+from twin.sim.params import load_params
 
 
 def test_shipped_presets_are_tables_2_and_3():

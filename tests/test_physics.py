@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from twin.identify import default_excitation, fit_eq3, open_loop
-from twin.params import load_params
-from twin.plant import AXES, FeedDrive
-from twin.recorder import MemorySink
-from twin.simulation import RunConfig, prepare, run
+from twin.plant.feed_drive import AXES, FeedDrive
+from twin.sim.params import load_params
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 
 def _open_loop(plant: FeedDrive, force_N, duration_s: float, disturbance_N=(0.0, 0.0)):

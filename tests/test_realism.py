@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from twin.drive import Drive
-from twin.plant import FeedDrive
-from twin.profiles import PROFILES, DriveProfile, SensingProfile
-from twin.recorder import MemorySink
-from twin.sensors import Encoder
-from twin.simulation import RunConfig, prepare, run
+from twin.plant.drive import Drive
+from twin.plant.feed_drive import FeedDrive
+from twin.plant.profiles import PROFILES, DriveProfile, SensingProfile
+from twin.plant.sensors import Encoder
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, prepare, run
 
 Q = 0.01 / 2**17        # 76.29 nm
 

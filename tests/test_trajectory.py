@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from twin.errors import TrajectoryError
-from twin.trajectory import CSV_MAX_SPACING_S, NAMED, check_within_travel, get_trajectory, load_csv
+from twin.reference.trajectory import CSV_MAX_SPACING_S, NAMED, check_within_travel, get_trajectory, load_csv
 
 
 @pytest.mark.parametrize(("name", "peak"), [("nominal", 0.1), ("high-speed", 0.2)])
@@ -156,8 +156,8 @@ def test_csv_with_a_byte_order_mark(tmp_path):
 
 def test_infeasible_reference_is_refused(tmp_path):
     """A 10 mm step asks for far more force than the drive has: refused with the force it needs."""
-    from twin.plant import FeedDrive
-    from twin.trajectory import check_feasible
+    from twin.plant.feed_drive import FeedDrive
+    from twin.reference.trajectory import check_feasible
     rows = ["t,x1,x2"] + [f"{k * 1e-3:.3f},{0.01 if k >= 100 else 0.0},0" for k in range(200)]
     path = _write(tmp_path, "\n".join(rows))
     with pytest.raises(TrajectoryError, match=r"axis x1 needs \d+ N at t = .* beyond the 1248 N its drive delivers"):

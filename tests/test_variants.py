@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from twin.plant import DEFAULT_MODEL, FeedDrive
-from twin.variants import VARIANTS, variant_path, variant_xml
+from twin.plant.feed_drive import DEFAULT_MODEL, FeedDrive
+from twin.plant.model_files import VARIANTS, variant_path, variant_xml
 
 NOMINAL = FeedDrive(DEFAULT_MODEL).params
 

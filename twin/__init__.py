@@ -2,7 +2,7 @@
 
 import sys
 
-from twin.gl import choose_backend
+from twin.record.gl import choose_backend
 
 choose_backend()   # before anything imports mujoco
 

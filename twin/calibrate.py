@@ -10,7 +10,7 @@ The objective is ``J = sum over the targets of ln(metric / target)^2``, each met
 the target file's seeds (trials); it is scale-free and weighs a factor of two alike everywhere.
 
 1. A grid: ``--grid N`` log-spaced values of each fitted constant over its range, every point a
-   variant of one batch per seed (twin.batch, the sweep machinery).
+   variant of one batch per seed (twin.sim.batch, the sweep machinery).
 2. From the best grid point, Nelder-Mead (scipy.optimize) in the logarithms of the constants,
    within the ranges, its first simplex half a grid step wide, up to ``--max-evaluations`` runs of
    the seeds. The objective is rugged (stick-slip decides the maxima), so the best of every
@@ -41,7 +41,6 @@ from scipy.optimize import minimize
 from control import DEFAULT_PARAMS_FILE
 from control.registry import gains_of
 from control.smc import SMCConstants
-from twin.batch import run_batch
 from twin.cli import (
     Parser,
     check_distinct_outputs,
@@ -53,11 +52,12 @@ from twin.cli import (
     write_json_atomic,
 )
 from twin.errors import ParameterError, SimulationError
-from twin.params import load_params
-from twin.plant import AXES
-from twin.scenarios import SCENARIOS
-from twin.simulation import RunConfig, compile_ahead, prepare, run
-from twin.variation import CONSTANT_PREFIX
+from twin.plant.factors import CONSTANT_PREFIX
+from twin.plant.feed_drive import AXES
+from twin.reference.scenarios import SCENARIOS
+from twin.sim.batch import run_batch
+from twin.sim.params import load_params
+from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
 
 TARGETS_DIR = Path(__file__).resolve().parent / "targets"
 """The shipped target files: the ASMC rows of Tables 4 and 5."""

@@ -16,10 +16,10 @@ from pathlib import Path
 from control.params import DEFAULT_PARAMS_FILE
 from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import SimulationError, Terminated, TwinError
-from twin.plant import AXES, DEFAULT_MODEL
-from twin.profiles import PROFILES
-from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS
-from twin.trajectory import NAMED
+from twin.plant.feed_drive import AXES, DEFAULT_MODEL
+from twin.plant.profiles import PROFILES
+from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS
+from twin.reference.trajectory import NAMED
 
 EXIT_USAGE = 2
 """Exit status of every user error (bad option, file, model, parameter)."""
@@ -86,7 +86,7 @@ seed = integer(0)
 
 
 def add_condition_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that set a run's conditions (everything of twin.simulation.RunConfig but the
+    """The options that set a run's conditions (everything of twin.sim.simulation.RunConfig but the
     controller): scenario, model, trajectory, duration, disturbance, gains, readings, profile, seed."""
     p.add_argument("--scenario", choices=list(SCENARIOS), default=DEFAULT_SCENARIO,
                    help="; ".join(f"{s.name}: {s.description}" for s in SCENARIOS.values())

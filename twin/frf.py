@@ -57,7 +57,7 @@ from twin.cli import (
     write_json_atomic,
 )
 from twin.errors import ParameterError, SimulationError, TwinError
-from twin.plant import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
 
 DEFAULT_AMPLITUDE_A = 1.5
 """Peak current of the multisine [A] (a sixth of the shipped model's limit)."""

@@ -5,7 +5,7 @@ What one does on a real machine to check a model: excite each axis with a known 
 squares. On the twin's own exact signals (:func:`open_loop`, :func:`fit_eq3`) it checks that the
 MJCF realises Table 1 through the dynamics. On a log (``python -m twin.identify LOG.csv --out
 FITTED.xml``) it fits a user's machine and writes a copy of the base model with those values
-(twin.model_edit), with a report (docs/calibration.md).
+(twin.plant.model_edit), with a report (docs/calibration.md).
 
 From a log, per axis:
 
@@ -46,10 +46,10 @@ from twin.cli import (
     write_json_atomic,
 )
 from twin.errors import LogError
-from twin.model_edit import check_fitted, fitted_xml
-from twin.params import load_params
-from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
-from twin.trajectory import check_times, parse_csv_rows
+from twin.plant.feed_drive import AXES, DEFAULT_MODEL, FeedDrive
+from twin.plant.model_edit import check_fitted, fitted_xml
+from twin.reference.trajectory import check_times, parse_csv_rows
+from twin.sim.params import load_params
 
 MOVING_SPEED_M_S = 2e-3
 """Samples slower than this are left out of the fit (sticking, the instants of reversal)."""
@@ -375,7 +375,7 @@ def _identify_and_write(args: argparse.Namespace) -> int:
               + ", ".join(f"{a} {v[0]:.6g} / {v[1]:.6g} / {v[2]:.6g}" for a, v in
                           zip(AXES, zip(values["Je"], values["Be"], values["L"])))
               + ".\n  Masses, inertias, damping and friction are the base model's scaled per axis, keeping its "
-              "rotor/table split\n  (twin/model_edit.py); the report is "
+              "rotor/table split\n  (twin/plant/model_edit.py); the report is "
               f"{report_path.name}. The base model's derivation comments are not repeated.\n-->\n")
     text = fitted_xml(plant, values["Je"], values["Be"], values["L"], header)
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -33,11 +33,11 @@ import numpy as np
 from tqdm import tqdm
 
 from control import DEFAULT_PARAMS_FILE
-from twin import figures
 from twin.cli import Parser, guarded, integer, leave_signals_to_the_parent, positive
-from twin.contour import contour_error_m, radial_error_m
 from twin.errors import SimulationError, TwinError
-from twin.paper import (
+from twin.paper import figures
+from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
+from twin.paper.numbers import (
     EXPERIMENT_CONTROLLERS,
     PAPER_FIG17_CHANGE,
     PAPER_TABLE4,
@@ -54,12 +54,12 @@ from twin.paper import (
     table5,
     table5_ratios,
 )
-from twin.plant import AXES, DEFAULT_MODEL
-from twin.recorder import MemorySink
-from twin.report import DOCS, markdown_table, provenance, write_report
-from twin.simulation import RunConfig, compile_ahead, prepare, run
-from twin.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
-from twin.variants import MACHINE_MODEL, VARIANTS, variant_path
+from twin.plant.feed_drive import AXES, DEFAULT_MODEL
+from twin.plant.model_files import MACHINE_MODEL, VARIANTS, variant_path
+from twin.reference.contour import contour_error_m, radial_error_m
+from twin.reference.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
+from twin.sim.rows import MemorySink
+from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
 
 CALIBRATED = {scenario: DEFAULT_PARAMS_FILE.parent / "calibrated" / f"table{n}_asmc.toml"
               for scenario, n in (("paper-sim", 4), ("paper-experiment", 5))}
@@ -604,11 +604,11 @@ def report_lines(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         f"{CIRCLE_RADIUS_M * 1e3:g} mm, feed {CIRCLE_FEED_M_S * 1e3:g} mm/s ({CIRCLE_FEED_M_S * 60:g} m/min), "
         f"counter-clockwise from the home position (the bottom of the circle, centre "
         f"({CIRCLE_CENTRE_M[0] * 1e3:g}, {CIRCLE_CENTRE_M[1] * 1e3:g}) mm), the feed ramped up and down along "
-        f"the circle in {CIRCLE_RAMP_S:g} s (`circle` in twin/trajectory.py), centripetal acceleration "
+        f"the circle in {CIRCLE_RAMP_S:g} s (`circle` in twin/reference/trajectory.py), centripetal acceleration "
         f"{CIRCLE_FEED_M_S ** 2 / CIRCLE_RADIUS_M:.2f} m/s^2; each axis reverses at speed twice per turn. "
         "Evaluated on the true table position over the full revolution at constant feed: the radial error is "
         "|p - c| - R, the circular deviation its range (max - min, about the nominal centre), the contour error "
-        "the distance to the reference path (twin/contour.py), the tracking error the vector distance to the "
+        "the distance to the reference path (twin/reference/contour.py), the tracking error the vector distance to the "
         "reference point at the same time (it also counts the lag along the path).",
         "",
     ]

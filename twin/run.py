@@ -34,9 +34,10 @@ from twin.cli import (
     write_json_atomic,
 )
 from twin.errors import TwinError
-from twin.recording import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, RecordingOptions, open_recorders
-from twin.render import DEFAULT_FRAME_HZ
-from twin.simulation import RunConfig, Setup, build_controller, prepare, run
+from twin.record.options import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, RecordingOptions
+from twin.record.render import DEFAULT_FRAME_HZ
+from twin.record.writer import open_recorders
+from twin.sim.simulation import RunConfig, Setup, build_controller, prepare, run
 
 
 def build_parser() -> argparse.ArgumentParser:

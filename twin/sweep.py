@@ -2,7 +2,7 @@
 
 Runs every variant of a grid (``NAME=LO:HI:N``, or a list ``NAME=V1,V2,...``) or of a Monte-Carlo
 sample (``--samples N`` with ``NAME=LO:HI`` ranges, drawn uniformly with ``--seed``) for one or
-more controllers, stepping the variants together (twin.batch: MuJoCo's batch on all cores, the
+more controllers, stepping the variants together (twin.sim.batch: MuJoCo's batch on all cores, the
 controllers on arrays). Plant factors scale the MJCF's values (mass, friction, damping); ``gain.*``
 factors scale the sliding-mode gains; ``disturbance_N`` sets the disturbance. Writes a CSV of the
 metrics per controller and variant (SI units) and a plot of one metric over the variations (a
@@ -25,7 +25,6 @@ import numpy as np
 
 from control import CONTROLLERS
 from control.smc import SMCConstants, SMCGains
-from twin.batch import run_batch
 from twin.cli import (
     EXIT_RUN_FAILED,
     EXIT_SIGNAL,
@@ -41,9 +40,10 @@ from twin.cli import (
     write_atomic,
 )
 from twin.errors import ParameterError, TwinError
-from twin.plant import AXES
-from twin.simulation import RunConfig
-from twin.variation import check_values, gain_names, variation_names
+from twin.plant.factors import check_values, gain_names, variation_names
+from twin.plant.feed_drive import AXES
+from twin.sim.batch import run_batch
+from twin.sim.simulation import RunConfig
 
 AXIS_METRICS = ("max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
                 "table_mean_abs_error_m", "input_std_N", "max_abs_current_A")

@@ -24,7 +24,7 @@ import numpy as np
 
 
 class ElectricalAxis(Protocol):
-    """What the energy model needs of an axis (twin.plant.AxisParams has it): the lumped
+    """What the energy model needs of an axis (twin.plant.feed_drive.AxisParams has it): the lumped
     mechanics Je [N s^2/m], Be [N s/m], L [N], the force constant Kmu [N/A], the back-EMF
     coefficient KE [V s/m], the impedance Z [ohm] and the power factor Pf."""
 

@@ -15,7 +15,7 @@ class Scenario:
         trajectory: named trajectory or CSV.
         disturbance_N: external disturbance d per axis [N], eq. (3) sign.
         preset: gain table of the sliding-mode controllers (``sim``: Table 2, ``experiment``: Table 3).
-        profile: measurement and drive profile (twin.profiles: ``ideal``, ``realistic``).
+        profile: measurement and drive profile (twin.plant.profiles: ``ideal``, ``realistic``).
     """
 
     name: str

@@ -12,13 +12,13 @@ import urllib.parse
 import numpy as np
 import rerun as rr
 
-from twin.loop import CONTROL_PERIOD_S
-from twin.mcap_sink import McapSink
-from twin.recorder import Sink
-from twin.recording import RecordingOptions
-from twin.render import FrameSink
-from twin.rerun_sink import APPLICATION_ID, RerunSink, default_blueprint
-from twin.simulation import Setup
+from twin.record.mcap_sink import McapSink
+from twin.record.options import RecordingOptions
+from twin.record.render import FrameSink
+from twin.record.rerun_sink import APPLICATION_ID, RerunSink, default_blueprint
+from twin.sim.loop import CONTROL_PERIOD_S
+from twin.sim.rows import Sink
+from twin.sim.simulation import Setup
 
 DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
 """Where a Rerun viewer listens by default."""

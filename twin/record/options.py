@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from twin.render import DEFAULT_FRAME_HZ
+from twin.record.render import DEFAULT_FRAME_HZ
 
 DEFAULT_GRPC_PORT = 9876
 DEFAULT_WEB_PORT = 9090
@@ -51,19 +51,3 @@ class RecordingOptions:
     def live(self) -> bool:
         """Whether someone watches as it happens (then blocks are sent more often)."""
         return self.serve or self.spawn or self.connect is not None or self.realtime
-
-
-def open_recorders(setup, options: RecordingOptions, controller_signals, params_text: str = ""):
-    """The recorders ``options`` ask for, with ``sinks``, ``block_steps``, ``viewer_url``, ``close()``
-    and, once closed, ``errors``: files only are written by a process of their own beside the
-    simulation (twin.writer); live viewing runs in this process (twin.observe). Imports Rerun and
-    Foxglove only in the process that writes.
-
-    Raises:
-        OSError, RuntimeError: a live recorder that cannot start (a busy port, no viewer).
-    """
-    if not options.live:
-        from twin.writer import RecorderProcess
-        return RecorderProcess(setup, options, controller_signals, params_text)
-    from twin.observe import Recorders
-    return Recorders(setup, options, controller_signals, params_text)

@@ -2,8 +2,8 @@
 
 The paper measures position with the rotary encoder, i.e. the rotor angle times p/(2*pi); the
 true carriage position differs from it by the screw coupling (and, in a real machine, by the
-screw's compliance). The measurement itself runs in the compiled period (twin.kernel.sense);
-this class holds its model and draws its noise.
+screw's compliance). The measurement is a compiled function (:func:`measure`) that the control period calls;
+the class holds its model and draws its noise.
 """
 
 from __future__ import annotations
@@ -13,10 +13,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twin import kernel
-from twin.noise import SeededNoise
-from twin.plant import FeedDrive
-from twin.profiles import SensingProfile
+from control.jit import jit
+from twin.plant import period
+from twin.plant.feed_drive import REST_VELOCITY_M_S, FeedDrive
+from twin.plant.noise import SeededNoise
+from twin.plant.profiles import SensingProfile
 
 
 class Encoder:
@@ -25,7 +26,7 @@ class Encoder:
 
     Position: ``floor(x/q + n)*q`` with the table-side resolution ``q = p/counts`` and the
     jitter ``n ~ N(0, noise_counts^2)``. Velocity: the shaft's (read as exactly 0 below
-    twin.plant.REST_VELOCITY_M_S), or ``(x_k - x_{k-1})/T`` (0 at the first sample); then
+    twin.plant.feed_drive.REST_VELOCITY_M_S), or ``(x_k - x_{k-1})/T`` (0 at the first sample); then
     optionally ``y += (1 - exp(-2 pi f T))*(v - y)``.
 
     Args:
@@ -57,18 +58,18 @@ class Encoder:
 
     def measure(self, plant: FeedDrive) -> tuple[list[float], list[float]]:
         """Measured positions [m] and velocities [m/s] of ``plant``'s axes, as one period of the loop
-        measures them. The loop runs the same compiled code (twin.kernel.measure); this is for trying
+        measures them. The loop runs the same compiled code (:func:`measure`); this is for trying
         the encoder by hand, with its own memory (previous sample, filter) from call to call."""
         if self._probe is None:
-            cfg = kernel.new_config(plant, plant.substeps, self.period_s)
+            cfg = period.new_config(plant, plant.substeps, self.period_s)
             self.configure(cfg)
-            self._probe = cfg, np.zeros(1, kernel.variant_dtype(len(self.leads_m), 0))
+            self._probe = cfg, np.zeros(1, period.variant_dtype(len(self.leads_m), 0))
         cfg, variant = self._probe
-        kernel.measure(cfg[0], plant.data.qpos, plant.data.qvel, variant[0], self.noise.rows(1)[0])
+        measure(cfg[0], plant.data.qpos, plant.data.qvel, variant[0], self.noise.rows(1)[0])
         return variant["previous_m"][0].tolist(), variant["velocity_m_s"][0].tolist()
 
     def configure(self, cfg: np.ndarray) -> None:
-        """Write the encoder's constants into the period's configuration (twin.kernel.config_dtype)."""
+        """Write the encoder's constants into the period's configuration (twin.plant.period.config_dtype)."""
         cfg["meters_per_rad"] = [lead / (2.0 * math.pi) for lead in self.leads_m]
         cfg["quantize"] = self.resolution_m is not None
         cfg["resolution_m"] = self.resolution_m or 1.0
@@ -76,3 +77,25 @@ class Encoder:
         cfg["shaft_velocity"] = self.profile.velocity == "shaft"
         cfg["filtered"] = self._filter_gain is not None
         cfg["filter_gain"] = self._filter_gain or 0.0
+
+
+@jit
+def measure(cfg, qpos, qvel, v, jitter):
+    """The encoder (twin.plant.sensors.Encoder) reads the state: ``v.previous_m`` and ``v.velocity_m_s``
+    become this period's measured positions [m] and velocities [m/s]; ``jitter`` [counts] per axis."""
+    for k in range(cfg.rotor_qpos.shape[0]):
+        x = qpos[cfg.rotor_qpos[k]] * cfg.meters_per_rad[k]
+        if cfg.quantize:
+            x = np.floor(x / cfg.resolution_m[k] + (jitter[k] if cfg.jitter else 0.0)) * cfg.resolution_m[k]
+        if cfg.shaft_velocity:
+            raw = qvel[cfg.rotor_dof[k]] * cfg.meters_per_rad[k]
+            raw = raw if abs(raw) >= REST_VELOCITY_M_S else 0.0
+        elif not v.sampled:
+            raw = 0.0
+        else:
+            raw = (x - v.previous_m[k]) / cfg.period_s
+        v.previous_m[k] = x
+        if cfg.filtered:
+            raw = v.velocity_m_s[k] + cfg.filter_gain * (raw - v.velocity_m_s[k])
+        v.velocity_m_s[k] = raw
+    v.sampled = 1

@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from twin.loop import SNAPSHOT_EVERY_STEPS
-from twin.plant import CONTROL_PERIOD_S
-from twin.recorder import Sink
+from twin.plant.feed_drive import CONTROL_PERIOD_S
+from twin.sim.loop import SNAPSHOT_EVERY_STEPS
+from twin.sim.rows import Sink
 
 SNAPSHOT_HZ = 1.0 / (SNAPSHOT_EVERY_STEPS * CONTROL_PERIOD_S)
 """Rate of the loop's joint-position snapshots [1/s]."""
@@ -51,9 +51,7 @@ def _render_worker(model_path: str, width: int, height: int, camera: str, qualit
     os.environ.setdefault("LP_NUM_THREADS", "1")     # one core for the rasterizer, the other simulates
     try:
         import mujoco
-        from PIL import Image
-
-        import twin  # noqa: F401 - picks the GL backend before mujoco renders
+        from PIL import Image   # (the GL backend was chosen when twin was imported: twin.record.gl)
 
         model = mujoco.MjModel.from_xml_path(model_path)
         data = mujoco.MjData(model)

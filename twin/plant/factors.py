@@ -4,7 +4,7 @@ A variant is a set of named values. The plant factors scale fields of the compil
 (1 keeps the file's value), so a variant is the plant a user would get by editing those numbers
 in the MJCF; the gain factors scale the sliding-mode controllers' Table 2/3 gains; the
 disturbance replaces the scenario's. One function computes each variant's model fields, for a
-single run (:func:`apply_plant_factors`) and for a batch (twin.batch), so both simulate the
+single run (:func:`apply_plant_factors`) and for a batch (twin.sim.batch), so both simulate the
 same plant bit for bit.
 """
 
@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from twin.errors import ParameterError
-from twin.plant import AXES, LUGRE_LEVELS, passive_elements
+from twin.plant.feed_drive import AXES, LUGRE_LEVELS, passive_elements
 
 PLANT_FACTORS = {
     "mass": "mass and inertia of each carriage, the body of slide joint x1/x2 (what rides on it keeps its own)",

@@ -26,10 +26,10 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from twin.energy import ElectricalAxis, electrical_power_W
-from twin.recorder import Sink
-from twin.scene import Kinematics, moving_bodies, visual_geoms
-from twin.trajectory import Trajectory
+from twin.record.scene import Kinematics, moving_bodies, visual_geoms
+from twin.reference.trajectory import Trajectory
+from twin.sim.energy import ElectricalAxis, electrical_power_W
+from twin.sim.rows import Sink
 
 APPLICATION_ID = "feed_drive_twin"
 TIMELINE = "sim_time"
@@ -124,7 +124,7 @@ class RerunSink(Sink):
         rec: the recording stream.
         model: the compiled model (for the 3D twin).
         trajectory: the reference (for the static X-Y reference path).
-        electrical: axis name -> the plant's parameters (twin.plant.AxisParams), for the cumulative energy.
+        electrical: axis name -> the plant's parameters (twin.plant.feed_drive.AxisParams), for the cumulative energy.
         period_s: control period [s].
     """
 

@@ -28,9 +28,9 @@ AXES = ("x1", "x2")
 
 def _default_model() -> Path:
     """models/feed_drive_xy.xml of the source tree, or the copy a wheel installs as twin/models."""
-    here = Path(__file__).resolve().parent
-    source = here.parent / "models" / "feed_drive_xy.xml"
-    return source if source.is_file() else here / "models" / "feed_drive_xy.xml"
+    package = Path(__file__).resolve().parent.parent           # twin/
+    source = package.parent / "models" / "feed_drive_xy.xml"
+    return source if source.is_file() else package / "models" / "feed_drive_xy.xml"
 
 
 DEFAULT_MODEL = _default_model()
@@ -357,7 +357,7 @@ class FeedDrive:
 
     def layout(self) -> dict[str, list[int]]:
         """Where each axis lives in the compiled model (per axis): the rotor's qpos and dof
-        addresses, the slide's, and the motor's control index (twin.kernel reads the state there)."""
+        addresses, the slide's, and the motor's control index (twin.sim.kernel reads the state there)."""
         return {"rotor_qpos": list(self._rotor_qpos), "rotor_dof": list(self._rotor_dof),
                 "slide_qpos": list(self._slide_qpos), "slide_dof": list(self._slide_dof), "ctrl": list(self._ctrl)}
 

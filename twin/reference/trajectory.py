@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from twin.errors import TrajectoryError
-from twin.plant import AXES
+from twin.plant.feed_drive import AXES
 
 Curve = Callable[[np.ndarray], np.ndarray]
 
@@ -258,7 +258,7 @@ def parse_csv_rows(path: Path, what: str = "trajectory", header_hint: str = "t,x
 
     Raises ``error`` with one line for an unreadable or empty file, a row of the wrong length, a
     value that is not a number, NaN or Inf; ``what`` and ``header_hint`` name the file's kind and
-    expected header in those messages (twin.excitation reads its current profiles with it).
+    expected header in those messages (twin.reference.excitation reads its current profiles with it).
     """
     try:
         text = path.read_text(encoding="utf-8-sig")   # tolerate the byte-order mark spreadsheets write
@@ -383,7 +383,7 @@ def check_feasible(trajectory: Trajectory, axes, disturbance_N: Sequence[float],
     """Raise :class:`TrajectoryError` if an axis would need more force than its drive delivers.
 
     The force eq. (3) asks for, ``Je*a + Be*v + L*sign(v) + d``, with the plant's own lumped
-    parameters (``axes``: twin.plant.AxisParams), against the drive's ``Kmu * current limit``.
+    parameters (``axes``: twin.plant.feed_drive.AxisParams), against the drive's ``Kmu * current limit``.
     """
     t, vel, acc = _feasibility_grid(trajectory, step_s)
     for i, (p, d) in enumerate(zip(axes, disturbance_N)):

@@ -7,8 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twin.energy import ElectricalAxis, electrical_power_W, motion_power_W
-from twin.recorder import Sink
+from twin.sim.energy import ElectricalAxis, electrical_power_W, motion_power_W
+from twin.sim.rows import Sink
 
 
 class _Stats:
@@ -71,7 +71,7 @@ class MetricsSink(Sink):
 
     Args:
         axes: axis names.
-        electrical: axis name -> the plant's parameters for the energy model (twin.plant.AxisParams;
+        electrical: axis name -> the plant's parameters for the energy model (twin.plant.feed_drive.AxisParams;
             None: no energy metrics).
         period_s: control period T [s], the integration step of the energies.
     """

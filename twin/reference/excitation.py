@@ -26,8 +26,8 @@ import numpy as np
 
 from control.open_loop import TIME_TOLERANCE_PERIODS
 from twin.errors import ExcitationError
-from twin.plant import AXES, CONTROL_PERIOD_S
-from twin.trajectory import check_times, parse_csv_rows
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
+from twin.reference.trajectory import check_times, parse_csv_rows
 
 MAX_EXCITATION_S = 3600.0
 """Longest excitation [s]: an hour of 5 kHz periods is 18 million rows of currents held in memory."""

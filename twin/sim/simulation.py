@@ -16,20 +16,9 @@ from control.open_loop import NAME as OPEN_LOOP
 from control.open_loop import open_loop
 from control.registry import gains_of
 from control.smc import SMCConstants, SMCGains
-from twin.drive import Drive
 from twin.errors import ParameterError, SimulationError
-from twin.excitation import Excitation, load_excitation
-from twin.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
-from twin.metrics import MetricsSink
-from twin.noise import child_generators
-from twin.params import load_params
-from twin.plant import AXES, DEFAULT_MODEL, FeedDrive
-from twin.profiles import PROFILES, Profile
-from twin.recorder import Sink
-from twin.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
-from twin.sensors import Encoder
-from twin.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
-from twin.variation import (
+from twin.plant.drive import Drive
+from twin.plant.factors import (
     CONSTANT_PREFIX,
     DISTURBANCE,
     GAIN_PREFIX,
@@ -40,6 +29,17 @@ from twin.variation import (
     scale_constants,
     scale_gains,
 )
+from twin.plant.feed_drive import AXES, DEFAULT_MODEL, FeedDrive
+from twin.plant.noise import child_generators
+from twin.plant.profiles import PROFILES, Profile
+from twin.plant.sensors import Encoder
+from twin.reference.excitation import Excitation, load_excitation
+from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
+from twin.reference.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
+from twin.sim.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
+from twin.sim.metrics import MetricsSink
+from twin.sim.params import load_params
+from twin.sim.rows import Sink
 
 MAX_DURATION_S = 1e6
 """Longest simulated run [s] (11.6 days at 5 kHz: beyond it a run is a typo, not a soak)."""
@@ -54,7 +54,7 @@ class RunConfig:
 
     Attributes:
         controller: controller name (see control.CONTROLLERS).
-        scenario: scenario name (see twin.scenarios.SCENARIOS).
+        scenario: scenario name (see twin.reference.scenarios.SCENARIOS).
         model: MJCF file of the plant.
         trajectory: a named trajectory or a CSV path.
         duration_s: simulated time [s]; None runs the trajectory's own duration.
@@ -66,9 +66,9 @@ class RunConfig:
         delay_steps: computation delay in control periods, overriding the profile's (0 or 1).
         seed: seed of every random source of the run.
         params: controller parameter file; None uses the shipped control/params.toml.
-        variation: (name, value) pairs of twin.variation: plant factors on the MJCF's values,
+        variation: (name, value) pairs of twin.plant.factors: plant factors on the MJCF's values,
             ``gain.<name>`` factors on the preset's gains, ``disturbance_N`` (what a sweep varies).
-        excitation: the current profile (CSV ``t,i1,i2``, twin.excitation) of the ``open-loop``
+        excitation: the current profile (CSV ``t,i1,i2``, twin.reference.excitation) of the ``open-loop``
             controller, which needs one and is the only one to take one. Its run holds the
             reference at home unless a trajectory is given, lasts the excitation's last time unless
             a duration is given, and has no disturbance unless one is given.
@@ -168,7 +168,7 @@ def prepare(config: RunConfig) -> Setup:
 
 
 def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
-    """``setup`` (without a variation) with ``variation`` applied: twin.variation's plant factors on a
+    """``setup`` (without a variation) with ``variation`` applied: twin.plant.factors's plant factors on a
     copy of its model, gain factors on its preset, constant factors on the open constants, the
     disturbance; checked (raises TwinError)."""
     values = dict(variation)

@@ -2,7 +2,7 @@
 
 A run recorded to files (``--rrd``, ``--mcap``, with or without renders) hands its blocks to a
 forked writer process, which imports Rerun and the Foxglove SDK, builds the recorders
-(twin.observe) and writes the files while the simulation goes on. The simulation's process never
+(twin.record.recorders) and writes the files while the simulation goes on. The simulation's process never
 imports them, and its share of the recording is one copy of each block into a queue; the imports
 (about half a second), the encoding and the renders' hand-off happen beside it. On a machine
 with two cores this is what keeps a recorded run near the cost of an unrecorded one.
@@ -14,7 +14,7 @@ recorder that fails (a full disk) is dropped with its error; the others go on, a
 reported when the run ends.
 
 Live viewing (``--serve``, ``--spawn``, ``--connect``, ``--realtime``) stays in the simulation's
-process (twin.observe), where the viewer's server lives and the pacing is.
+process (twin.record.recorders), where the viewer's server lives and the pacing is.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ import signal
 
 import numpy as np
 
-from twin.recorder import Sink
-from twin.recording import RecordingOptions
+from twin.record.options import RecordingOptions
+from twin.sim.rows import Sink
 
 _POLL_S = 0.5
 """How often an idle writer checks that the simulation's process is still there [s]."""
@@ -102,9 +102,9 @@ WRITE_ERRORS = (OSError, RuntimeError)
 
 
 def _start(setup, options: RecordingOptions, controller_signals, params_text: str, errors: list[str]):
-    """The recorders (twin.observe.Recorders); if they cannot start, those of the file that still
+    """The recorders (twin.record.recorders.Recorders); if they cannot start, those of the file that still
     can (a Rerun file on a full disk must not take the MCAP file with it), or None."""
-    from twin.observe import Recorders  # Rerun and Foxglove: imported here only
+    from twin.record.recorders import Recorders  # Rerun and Foxglove: imported here only
 
     try:
         return Recorders(setup, options, controller_signals, params_text)
@@ -134,10 +134,10 @@ def _reason(exc: BaseException) -> str:
 class RecorderProcess(Sink):
     """The file recorders of a run, in a writer process (see the module docstring).
 
-    Offers what twin.observe.Recorders offers the CLI: ``sinks``, ``block_steps``, ``viewer_url``
+    Offers what twin.record.recorders.Recorders offers the CLI: ``sinks``, ``block_steps``, ``viewer_url``
     and ``close()``; ``errors`` lists what failed once the run has ended.
 
-    Args: as twin.observe.Recorders (the setup, the options, the controller's signal names and
+    Args: as twin.record.recorders.Recorders (the setup, the options, the controller's signal names and
         the parameter file's text); the options must not ask for live viewing.
     """
 
@@ -146,7 +146,7 @@ class RecorderProcess(Sink):
 
     def __init__(self, setup, options: RecordingOptions, controller_signals, params_text: str = ""):
         if options.live:
-            raise ValueError("live viewing runs in the simulation's process (twin.observe.Recorders)")
+            raise ValueError("live viewing runs in the simulation's process (twin.record.recorders.Recorders)")
         context = multiprocessing.get_context("fork")
         self._tasks, self._replies = context.Queue(), context.Queue()
         self._process = context.Process(target=_writer, daemon=False,
@@ -186,3 +186,18 @@ class RecorderProcess(Sink):
                     break
         self._tasks.cancel_join_thread()   # what the writer did not read is not needed: never wait on it at exit
         self._process.join()
+
+
+def open_recorders(setup, options: RecordingOptions, controller_signals, params_text: str = ""):
+    """The recorders ``options`` ask for, with ``sinks``, ``block_steps``, ``viewer_url``, ``close()``
+    and, once closed, ``errors``: files only are written by a process of their own beside the
+    simulation (twin.record.writer); live viewing runs in this process (twin.record.recorders). Imports Rerun and
+    Foxglove only in the process that writes.
+
+    Raises:
+        OSError, RuntimeError: a live recorder that cannot start (a busy port, no viewer).
+    """
+    if not options.live:
+        return RecorderProcess(setup, options, controller_signals, params_text)
+    from twin.record.recorders import Recorders  # Rerun and Foxglove: imported here only
+    return Recorders(setup, options, controller_signals, params_text)

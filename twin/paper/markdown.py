@@ -8,7 +8,7 @@ from pathlib import Path
 
 import mujoco
 
-DOCS = Path(__file__).resolve().parent.parent / "docs"
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 """Where the reports live."""
 
 

@@ -10,7 +10,7 @@ Every control period T (0.2 ms, the paper's sampling time), for each variant:
 4. the row of period k is recorded: reference, measurement and truth at t_k, the table's mean
    acceleration over the period, error, command, current, controller internals.
 
-The periods run in blocks of ``block_steps`` in compiled code (twin.kernel: for the compiled laws
+The periods run in blocks of ``block_steps`` in compiled code (twin.sim.kernel: for the compiled laws
 the whole block is machine code; a law written in Python runs the same block, interpreted, and
 is called every period). Python keeps what belongs there, between blocks: the reference and the
 noise of the next block, the sinks, MuJoCo's warnings, the messages. A batch runs its variants'
@@ -33,13 +33,14 @@ import numpy as np
 
 from control.base import CompiledController, Controller
 from control.jit import announce_compiling
-from twin import kernel
-from twin.drive import Drive
-from twin.kernel import DIVERGENCE_BOUND_M, FORCE_BOUND_N
-from twin.plant import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
-from twin.recorder import Sink, run_columns
-from twin.sensors import Encoder
-from twin.trajectory import Trajectory
+from twin.plant import period
+from twin.plant.drive import Drive
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
+from twin.plant.sensors import Encoder
+from twin.reference.trajectory import Trajectory
+from twin.sim import kernel
+from twin.sim.kernel import DIVERGENCE_BOUND_M, FORCE_BOUND_N
+from twin.sim.rows import Sink, run_columns
 
 SNAPSHOT_EVERY_STEPS = 40
 """Joint positions go to the sinks every 40 control periods (8 ms, 125 Hz) for 3D views and renders."""
@@ -70,7 +71,7 @@ class RunResult:
 
 
 def stop_message(variant: np.void, period_s: float, current_limits_A: Sequence[float]) -> str:
-    """Why a variant stopped, from the bound it broke (twin.kernel's ``reason`` of ``variant``)."""
+    """Why a variant stopped, from the bound it broke (twin.sim.kernel's ``reason`` of ``variant``)."""
     t_s, axis, value = variant["ended"] * period_s, int(variant["reason_axis"]), float(variant["reason_value"])
     if variant["reason"] == kernel.SATURATION:
         return saturation_message(t_s, axis, current_limits_A)
@@ -164,7 +165,7 @@ def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller],
 
 
 class _Variants:
-    """The arrays twin.kernel runs a block of periods on, for every variant, and what Python does
+    """The arrays twin.sim.kernel runs a block of periods on, for every variant, and what Python does
     with them between blocks (the reference and noise in, the rows and snapshots out, the warnings)."""
 
     def __init__(self, plants: Sequence[FeedDrive], controllers: Sequence[Controller], drive: Drive, sensor: Encoder,
@@ -181,9 +182,9 @@ class _Variants:
         tracking = TRACKING_ERROR_BOUND_M if controllers[0].tracks_reference else math.inf
         self.cfg = _configuration(plants[0], nsub, period_s, drive, sensor, tracking,
                                   SNAPSHOT_EVERY_STEPS if snapshots else 0)
-        self.variants = np.zeros(n, kernel.variant_dtype(len(AXES), drive.profile.delay_steps)).view(np.recarray)
+        self.variants = np.zeros(n, period.variant_dtype(len(AXES), drive.profile.delay_steps)).view(np.recarray)
         self.variants["ended"] = -1
-        self.ptrs = kernel.pointers([(p.model, p.data) for p in plants])
+        self.ptrs = period.pointers([(p.model, p.data) for p in plants])
         self.rows = np.zeros((n, block_steps, len(self.columns)))
         self.snaps = np.zeros((n, block_steps // SNAPSHOT_EVERY_STEPS + 1 if snapshots else 0, plants[0].model.nq))
         self.stop_flag = np.zeros(1, dtype=np.int64)
@@ -285,8 +286,8 @@ class _Variants:
 
 def _configuration(plant: FeedDrive, nsub: int, period_s: float, drive: Drive, sensor: Encoder,
                    tracking_bound_m: float, snapshot_every: int) -> np.ndarray:
-    """The period's constants (twin.kernel.config_dtype) for variants of ``plant``'s model."""
-    cfg = kernel.new_config(plant, nsub, period_s)
+    """The period's constants (twin.plant.period.config_dtype) for variants of ``plant``'s model."""
+    cfg = period.new_config(plant, nsub, period_s)
     cfg["tracking_bound_m"], cfg["saturation_steps"] = tracking_bound_m, round(SATURATION_LIMIT_S / period_s)
     cfg["snapshot_every"] = snapshot_every
     sensor.configure(cfg)

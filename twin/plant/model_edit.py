@@ -27,8 +27,8 @@ import mujoco
 import numpy as np
 
 from twin.errors import ModelError
-from twin.plant import AXES, FeedDrive, load_model, passive_elements
-from twin.variants import scaled_numbers
+from twin.plant.feed_drive import AXES, FeedDrive, load_model, passive_elements
+from twin.plant.model_files import scaled_numbers
 
 LUGRE_ATTRIBUTE_LEVELS = (2, 3)
 """Where the Coulomb and static levels stand in a dcmotor's ``lugre="sigma0 sigma1 Fc Fs vs"``."""

@@ -1,11 +1,11 @@
-"""Many variants of one run stepped together, in the single run's loop (twin.loop.run_variants).
+"""Many variants of one run stepped together, in the single run's loop (twin.sim.loop.run_variants).
 
-A batch runs configurations that differ only in their variation (twin.variation: plant factors,
+A batch runs configurations that differ only in their variation (twin.plant.factors: plant factors,
 gain factors, constants, disturbance) and otherwise share controller, scenario, model file,
 trajectory, duration, profile and seed. Each variant is prepared as a single run is (its own
 compiled model and data, its own controller gains); the loop then runs their compiled periods
 together, a group of variants per thread, and each variant's rows go, block by block, to its own
-metrics (twin.metrics.MetricsSink). A variant of a batch therefore gives bit for bit the metrics
+metrics (twin.sim.metrics.MetricsSink). A variant of a batch therefore gives bit for bit the metrics
 it gives run alone (tests/test_batch.py). A variant whose simulation diverges, or that MuJoCo
 warns about, stops there with its metrics so far, as a single run does; the others go on.
 """
@@ -17,11 +17,11 @@ import os
 from collections.abc import Callable, Sequence
 
 from twin.errors import ParameterError, TwinError
-from twin.loop import RunResult, run_variants
-from twin.metrics import MetricsSink
-from twin.plant import AXES, CONTROL_PERIOD_S
-from twin.recorder import Sink
-from twin.simulation import RunConfig, Setup, build_controller, describe_run, prepare, report_of, vary
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
+from twin.sim.loop import RunResult, run_variants
+from twin.sim.metrics import MetricsSink
+from twin.sim.rows import Sink
+from twin.sim.simulation import RunConfig, Setup, build_controller, describe_run, prepare, report_of, vary
 
 
 def _shared(configs: Sequence[RunConfig]) -> RunConfig:
@@ -52,7 +52,7 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
             by default a variant's rows only go to its metrics.
 
     Returns:
-        (RunResult, report) per config, in order, as twin.simulation.run returns them; after an
+        (RunResult, report) per config, in order, as twin.sim.simulation.run returns them; after an
         interrupt (SIGINT, SIGTERM) the variants not yet started are left out.
     """
     if not configs:

@@ -1,7 +1,7 @@
 """The PNG figures of ``python -m twin.reproduce`` (matplotlib, Agg backend, no display needed).
 
 Each function draws one figure from recorded series (``{column: array}``, SI units, column names as
-in twin.recorder) and writes it; micrometres appear only in the axis labels' scaling.
+in twin.sim.rows) and writes it; micrometres appear only in the axis labels' scaling.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from twin.plant import AXES
+from twin.plant.feed_drive import AXES
 
 DPI = 100
 """Resolution of the PNGs [dots per inch]: modest, the files are committed."""

@@ -30,9 +30,9 @@ from foxglove.channels import CompressedImageChannel
 from foxglove.messages import CompressedImage, Timestamp
 from google.protobuf import descriptor_pb2
 
-from twin.energy import ElectricalAxis, electrical_power_W
-from twin.recorder import Sink
-from twin.rerun_sink import contour_error_m
+from twin.record.rerun_sink import contour_error_m
+from twin.sim.energy import ElectricalAxis, electrical_power_W
+from twin.sim.rows import Sink
 
 PACKAGE = "feed_drive"
 
@@ -161,7 +161,7 @@ class McapSink(Sink):
 
     Args:
         path: the MCAP file (overwritten).
-        electrical: axis name -> the plant's parameters (twin.plant.AxisParams), for the cumulative energy.
+        electrical: axis name -> the plant's parameters (twin.plant.feed_drive.AxisParams), for the cumulative energy.
         period_s: control period [s].
         params_text: the parameter file's text, stored as metadata.
     """

@@ -10,8 +10,8 @@ from __future__ import annotations
 import statistics
 from collections.abc import Callable, Sequence
 
-from twin.plant import AXES
-from twin.report import markdown_table
+from twin.paper.markdown import markdown_table
+from twin.plant.feed_drive import AXES
 
 UM = 1e6
 """um per m (tables only)."""

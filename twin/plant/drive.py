@@ -7,10 +7,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twin import kernel
-from twin.noise import SeededNoise
-from twin.plant import FeedDrive
-from twin.profiles import DriveProfile
+from control.jit import clip, jit
+from twin.plant import period
+from twin.plant.feed_drive import FeedDrive
+from twin.plant.noise import SeededNoise
+from twin.plant.profiles import DriveProfile
 
 
 class Drive:
@@ -19,7 +20,8 @@ class Drive:
     The controller commands a force u [N]; the drive knows the nominal force constant Kmu
     (Table 1, eq. 3: u = Kmu*i_a) and sets ``i_a = u/Kmu``, clipped to the current limit. If the
     motor's real torque constant (the MJCF gear) differs from the nominal one, the force differs
-    too, as on a real machine. Per period, in order (run in the compiled period, twin.kernel.actuate):
+    too, as on a real machine. Per period, in order (the compiled :func:`drive_currents`, which the
+    control period calls):
 
     1. computation delay: the command applied is the one computed ``delay_steps`` periods ago;
     2. current loop: ``i += (1 - exp(-2 pi f_c T))*(i_cmd - i)`` (or ``i = i_cmd``);
@@ -57,15 +59,15 @@ class Drive:
 
     def apply(self, force_N: Sequence[float], plant: FeedDrive) -> list[float]:
         """Set ``plant``'s currents from the force commands [N], as one period of the loop does; return
-        them [A]. The loop runs the same compiled code (twin.kernel.drive); this is for trying the
+        them [A]. The loop runs the same compiled code (:func:`drive_currents`); this is for trying the
         drive by hand, with its own memory (delay, current loop) from call to call."""
         if self._probe is None:
-            cfg = kernel.new_config(plant, plant.substeps, self.period_s)
+            cfg = period.new_config(plant, plant.substeps, self.period_s)
             self.configure(cfg)
-            self._probe = cfg, np.zeros(1, kernel.variant_dtype(len(force_N), self.profile.delay_steps))
+            self._probe = cfg, np.zeros(1, period.variant_dtype(len(force_N), self.profile.delay_steps))
         cfg, variant = self._probe
         variant["force_N"] = force_N
-        kernel.drive(cfg[0], plant.data.qpos, plant.data.ctrl, variant[0], self.noise.rows(1)[0])
+        drive_currents(cfg[0], plant.data.qpos, plant.data.ctrl, variant[0], self.noise.rows(1)[0])
         return variant["applied_A"][0].tolist()
 
     @property
@@ -74,11 +76,11 @@ class Drive:
         return tuple(k * i for k, i in zip(self.force_constants_N_per_A, self.current_limits_A))
 
     def configure(self, cfg: np.ndarray) -> None:
-        """Write the drive's constants into the period's configuration (twin.kernel.config_dtype)."""
+        """Write the drive's constants into the period's configuration (twin.plant.period.config_dtype)."""
         p = self.profile
         cfg["force_constant_N_per_A"] = self.force_constants_N_per_A
         cfg["current_limit_A"] = self.current_limits_A
-        # a current at the limit to round-off counts as held there (twin.loop.SATURATION_LIMIT_S)
+        # a current at the limit to round-off counts as held there (twin.sim.loop.SATURATION_LIMIT_S)
         cfg["saturation_limit_A"] = [limit * (1.0 - 1e-9) for limit in self.current_limits_A]
         cfg["delay_steps"] = p.delay_steps
         cfg["lagged"] = self._lag_gain is not None
@@ -87,3 +89,26 @@ class Drive:
         cfg["noisy"] = self.noise.active
         cfg["torque_ripple"] = p.torque_ripple
         cfg["electrical_per_rad"] = 6.0 * p.pole_pairs
+
+
+@jit
+def drive_currents(cfg, qpos, ctrl, v, noise):
+    """The drive (twin.plant.drive.Drive) turns the commands ``v.force_N`` [N] into the currents it sets in
+    ``ctrl`` and leaves in ``v.applied_A`` [A]; ``noise`` [A] per axis."""
+    for k in range(cfg.rotor_qpos.shape[0]):
+        force = v.force_N[k]
+        if cfg.delay_steps > 0:           # the command computed delay_steps periods ago
+            force, v.pending_N[v.head, k] = v.pending_N[v.head, k], force
+        limit = cfg.current_limit_A[k]
+        current = clip(force / cfg.force_constant_N_per_A[k], -limit, limit)
+        if cfg.lagged:
+            current = v.current_A[k] + cfg.lag_gain * (current - v.current_A[k])
+        v.current_A[k] = current
+        if cfg.perturbed:
+            angle = qpos[cfg.rotor_qpos[k]]
+            current = clip(current * (1.0 + cfg.torque_ripple * math.sin(cfg.electrical_per_rad * angle))
+                           + (noise[k] if cfg.noisy else 0.0), -limit, limit)
+        ctrl[cfg.ctrl[k]] = current
+        v.applied_A[k] = current
+    if cfg.delay_steps > 0:
+        v.head = (v.head + 1) % cfg.delay_steps

@@ -11,7 +11,7 @@ from typing import Any
 from control import DEFAULT_PARAMS_FILE, CascadeTuning, ControlParams, NominalAxis
 from control.smc import Readings, SMCConstants, SMCGains
 from twin.errors import ParameterError
-from twin.plant import AXES
+from twin.plant.feed_drive import AXES
 
 MAX_COSH_ARGUMENT = 700.0
 """cosh overflows a double beyond about 710."""

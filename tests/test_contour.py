@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from twin.plant.feed_drive import DEFAULT_MODEL, FeedDrive
-from twin.reference.contour import contour_error_m, radial_error_m
+from twin.reference.contour import path_distance_m, radial_error_m
 from twin.reference.trajectory import (
     CIRCLE_CENTRE_M,
     CIRCLE_FEED_M_S,
@@ -30,14 +30,14 @@ def test_contour_error_of_a_circle_is_the_radial_error():
     pts = np.c_[CIRCLE_CENTRE_M[0] + (CIRCLE_RADIUS_M + dr) * np.cos(phi),
                 CIRCLE_CENTRE_M[1] + (CIRCLE_RADIUS_M + dr) * np.sin(phi)]
     np.testing.assert_allclose(radial_error_m(pts, CIRCLE_CENTRE_M, CIRCLE_RADIUS_M), dr, atol=1e-15)
-    np.testing.assert_allclose(contour_error_m(path, pts), np.abs(dr), atol=1e-11)
+    np.testing.assert_allclose(path_distance_m(path, pts), np.abs(dr), atol=1e-11)
 
 
 def test_contour_error_ignores_the_lag_along_the_path():
     """A point on the path, wherever along it, has no contour error; one beside a segment end has its distance;
     a dwell (the same vertex many times) does not hide the segments next to it."""
     path = np.c_[np.r_[np.linspace(0.0, 1.0, 11), [1.0] * 50], np.zeros(61)]
-    np.testing.assert_allclose(contour_error_m(path, np.array([[0.33, 0.0], [0.5, 2e-6], [1.5, 0.0],
+    np.testing.assert_allclose(path_distance_m(path, np.array([[0.33, 0.0], [0.5, 2e-6], [1.5, 0.0],
                                                                   [0.97, 3e-6]])),
                                [0.0, 2e-6, 0.5, 3e-6], atol=1e-15)
 

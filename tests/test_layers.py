@@ -49,9 +49,9 @@ def test_every_import_goes_down_the_layers():
 
 def test_no_import_cycles():
     modules = _modules()
-    graph = {m: _imports(p, modules) - {m} for m, p in modules.items()}
-    graph = {m: {d for d in deps if d != "twin" and not m.startswith(d + ".") or d == m} - {m}
-             for m, deps in graph.items()}
+    # an edge to one's own package (``from twin.sim import kernel`` names twin.sim too) is no cycle
+    graph = {m: {d for d in _imports(p, modules) if d != m and not m.startswith(d + ".")}
+             for m, p in modules.items()}
     state: dict[str, int] = {}
     cycles = []
 
@@ -59,7 +59,7 @@ def test_no_import_cycles():
         state[m] = 1
         for d in sorted(graph[m]):
             if state.get(d) == 1:
-                cycles.append(" -> ".join(stack[stack.index(d):] + [d]))
+                cycles.append(" -> ".join([*stack[stack.index(d):], d]))
             elif d not in state:
                 visit(d, [*stack, d])
         state[m] = 2

@@ -78,3 +78,17 @@ def test_bench_script(tmp_path):
     for needle in ("| asmcu |", "| cascade |", "Targets (issue 13)", "run_batch, 4 variants", "Memory of a 0.2 s run",
                    '"peak_rss_MB"', "python -m twin.sweep --vary mass=0.8:1.2:2", "ratio before"):
         assert needle in text
+
+
+def test_a_diverged_reproduction_run_exits_1_not_2(tmp_path, monkeypatch, capsys):
+    """A run of the reproduction that diverges is a failed run (exit 1, one line), as the README's table says."""
+    from twin import reproduce
+    from twin.errors import SimulationError
+
+    def diverge(job):
+        raise SimulationError(f"{' '.join(map(str, job.key))}: simulation diverged at t = 0.1000 s")
+    monkeypatch.setattr(reproduce, "run_job", diverge)
+    assert reproduce.main(["--duration", "0.01", "--seeds", "1", "--processes", "1", "--no-progress",
+                           "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "diverged" in err and not (tmp_path / "out" / "results.md").exists()

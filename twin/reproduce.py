@@ -56,7 +56,7 @@ from twin.paper.numbers import (
 )
 from twin.plant.feed_drive import AXES, DEFAULT_MODEL
 from twin.plant.model_files import MACHINE_MODEL, VARIANTS, variant_path
-from twin.reference.contour import contour_error_m, radial_error_m
+from twin.reference.contour import path_distance_m, radial_error_m
 from twin.reference.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
 from twin.sim.rows import MemorySink
 from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
@@ -110,7 +110,7 @@ def circle_metrics(sink: MemorySink, trajectory_name: str = "circle") -> tuple[d
                                                                / PATH_SPACING_M) + 1)
     path = np.array(trajectory.sample(path_t)[0]).T
     radial = radial_error_m(points[window], CIRCLE_CENTRE_M, CIRCLE_RADIUS_M)
-    contour = contour_error_m(path, points[window])
+    contour = path_distance_m(path, points[window])
     tracking = np.hypot(sink["x1/table_error_m"], sink["x2/table_error_m"])[window]
     angle = np.arctan2(points[window, 1] - CIRCLE_CENTRE_M[1], points[window, 0] - CIRCLE_CENTRE_M[0])
     metrics = {"max_abs_radial_error_m": float(np.abs(radial).max()),

@@ -30,7 +30,6 @@ from foxglove.channels import CompressedImageChannel
 from foxglove.messages import CompressedImage, Timestamp
 from google.protobuf import descriptor_pb2
 
-from twin.record.rerun_sink import contour_error_m
 from twin.sim.energy import ElectricalAxis, electrical_power_W
 from twin.sim.rows import Sink
 
@@ -219,7 +218,7 @@ class McapSink(Sink):
                 "tool_y_m": block[:, index[f"{second}/table/pos_m"]],
                 "reference_x_m": block[:, index[f"{first}/ref/pos_m"]],
                 "reference_y_m": block[:, index[f"{second}/ref/pos_m"]],
-                "contour_error_um": contour_error_m(block, index, self.axes) * 1e6}
+                "contour_error_um": self.contour_error_m(block) * 1e6}
         self._log(self._tool_channel, self._layouts["ToolPath"].encode(tool, n), log_ns)
 
     @staticmethod

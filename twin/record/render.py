@@ -51,7 +51,7 @@ def _render_worker(model_path: str, width: int, height: int, camera: str, qualit
     os.environ.setdefault("LP_NUM_THREADS", "1")     # one core for the rasterizer, the other simulates
     try:
         import mujoco
-        from PIL import Image   # (the GL backend was chosen when twin was imported: twin.record.gl)
+        from PIL import Image  # (the GL backend was chosen when twin was imported: twin.record.gl)
 
         model = mujoco.MjModel.from_xml_path(model_path)
         data = mujoco.MjData(model)

@@ -173,7 +173,7 @@ class RerunSink(Sink):
                              columns=rr.Scalars.columns(scalars=energy))
         rec.send_columns("energy/total_J", indexes=times, columns=rr.Scalars.columns(scalars=total))
         rec.send_columns("xy/contour_error_um", indexes=times,
-                         columns=rr.Scalars.columns(scalars=contour_error_m(block, self.index, self.axes) * 1e6))
+                         columns=rr.Scalars.columns(scalars=self.contour_error_m(block) * 1e6))
 
     def write_snapshots(self, times_s: np.ndarray, qpos: np.ndarray) -> None:
         rec = self.rec
@@ -194,17 +194,3 @@ class RerunSink(Sink):
     def close(self, status: str) -> None:
         self.rec.log("run/status", rr.TextDocument(status), static=True)
         self.rec.flush(timeout_sec=10.0)     # a viewer that went away must not hang the run
-
-
-def contour_error_m(block: np.ndarray, index: dict[str, int], axes: Sequence[str]) -> np.ndarray:
-    """Signed distance of the tool from the reference path [m], to first order.
-
-    The true tracking error vector ``e = x_r - x`` projected on the normal of the reference
-    velocity: ``(e_1*v_2 - e_2*v_1)/|v|``; where the reference is (nearly) at rest, ``|e|``.
-    """
-    e1, e2 = (block[:, index[f"{a}/table_error_m"]] for a in axes[:2])
-    v1, v2 = (block[:, index[f"{a}/ref/vel_m_s"]] for a in axes[:2])
-    speed = np.hypot(v1, v2)
-    moving = speed > 1e-6
-    normal = np.divide(e1 * v2 - e2 * v1, speed, out=np.zeros_like(speed), where=moving)
-    return np.where(moving, normal, np.hypot(e1, e2))

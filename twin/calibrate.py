@@ -31,7 +31,7 @@ import re
 import sys
 import time
 import tomllib
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,7 +47,6 @@ from twin.cli import (
     check_output_path,
     guarded,
     integer,
-    leave_signals_to_the_parent,
     write_atomic,
     write_json_atomic,
 )
@@ -56,6 +55,7 @@ from twin.plant.factors import CONSTANT_PREFIX
 from twin.plant.feed_drive import AXES
 from twin.reference.scenarios import SCENARIOS
 from twin.sim.batch import run_batch
+from twin.sim.parallel import worker_pool
 from twin.sim.params import load_params
 from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
 
@@ -202,7 +202,7 @@ def calibrate(targets: Targets, params: Path, grid: int = 5, max_evaluations: in
     The seeds run in parallel on ``processes`` worker processes (kept for the whole search)."""
     workers = min(targets.seeds, processes)
     compile_ahead([RunConfig(controller=targets.controller, scenario=targets.scenario, params=params)])
-    with ProcessPoolExecutor(max_workers=workers, initializer=leave_signals_to_the_parent) as pool:
+    with worker_pool(workers) as pool:
         try:
             return _search(Objective(targets, params, pool), targets, grid, max_evaluations, progress)
         except KeyboardInterrupt:

@@ -244,13 +244,6 @@ def command_signals() -> Callable[[], None]:
     return lambda: signal.signal(signal.SIGTERM, previous)
 
 
-def leave_signals_to_the_parent() -> None:
-    """A process-pool worker's initializer: ignore Ctrl-C and SIGTERM (a terminal sends them to the
-    whole process group), so that the parent stops the pool and no run is cut off inside a worker."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-
-
 def guarded(prog: str, body: Callable[[], int], interrupted: str = "") -> int:
     """Run a command's ``body`` with the signals of :func:`command_signals`: a SimulationError is one line
     and exit 1, any other TwinError one line and exit 2, Ctrl-C or SIGTERM one line (``interrupted`` added

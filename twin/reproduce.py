@@ -24,7 +24,6 @@ import platform
 import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
@@ -33,7 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from control import DEFAULT_PARAMS_FILE
-from twin.cli import Parser, guarded, integer, leave_signals_to_the_parent, positive
+from twin.cli import Parser, guarded, integer, positive
 from twin.errors import SimulationError, TwinError
 from twin.paper import figures
 from twin.paper.markdown import DOCS, markdown_table, provenance, write_report
@@ -58,6 +57,7 @@ from twin.plant.feed_drive import AXES, DEFAULT_MODEL
 from twin.plant.model_files import MACHINE_MODEL, VARIANTS, variant_path
 from twin.reference.contour import path_distance_m, radial_error_m
 from twin.reference.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
+from twin.sim.parallel import map_processes
 from twin.sim.rows import MemorySink
 from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
 
@@ -138,24 +138,11 @@ def run_job(job: Job) -> tuple[dict, dict[str, np.ndarray]]:
 
 def run_jobs(jobs: Sequence[Job], processes: int, progress: bool = True) -> dict[tuple, tuple[dict, dict]]:
     """Run every job, on ``processes`` worker processes (1: in this process); results by key."""
-    out = {}
-    with tqdm(total=len(jobs), desc="runs", unit="run", disable=not progress, file=sys.stderr) as bar:
-        if processes == 1:
-            for job in jobs:
-                out[job.key] = run_job(job)
-                bar.update()
-            return out
+    if processes > 1:
         compile_ahead([job.config for job in jobs])
-        with ProcessPoolExecutor(max_workers=processes, initializer=leave_signals_to_the_parent) as pool:
-            futures = {pool.submit(run_job, job): job.key for job in jobs}
-            try:
-                for future in as_completed(futures):
-                    out[futures[future]] = future.result()
-                    bar.update()
-            except KeyboardInterrupt:       # Ctrl-C or SIGTERM: drop what has not started, let the rest finish
-                pool.shutdown(wait=True, cancel_futures=True)
-                raise
-    return out
+    with tqdm(total=len(jobs), desc="runs", unit="run", disable=not progress, file=sys.stderr) as bar:
+        results = map_processes(run_job, jobs, processes, bar.update)
+    return {job.key: result for job, result in zip(jobs, results)}
 
 
 def build_jobs(duration_s: float | None, seeds: int) -> list[Job]:

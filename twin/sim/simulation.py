@@ -7,7 +7,6 @@ import hashlib
 import math
 import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,6 +37,7 @@ from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.reference.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
 from twin.sim.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
 from twin.sim.metrics import MetricsSink
+from twin.sim.parallel import map_processes
 from twin.sim.params import load_params
 from twin.sim.rows import Sink
 
@@ -285,8 +285,7 @@ def compile_ahead(configs: Sequence[RunConfig]) -> None:
 
 def run_many(configs: Sequence[RunConfig], processes: int | None = None) -> list[dict]:
     """Run independent configurations on all cores (one process each); reports in input order."""
-    if processes == 1 or len(configs) <= 1:
-        return [_report(c) for c in configs]
-    compile_ahead(configs)
-    with ProcessPoolExecutor(max_workers=processes or os.cpu_count()) as pool:
-        return list(pool.map(_report, configs))
+    processes = processes or os.cpu_count() or 1
+    if processes > 1 and len(configs) > 1:
+        compile_ahead(configs)
+    return map_processes(_report, configs, processes)

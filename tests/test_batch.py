@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from helpers import model_variant
 
-from conftest import model_variant
 from twin.errors import ParameterError
 from twin.sim.batch import run_batch
 from twin.sim.simulation import RunConfig, prepare, run

@@ -7,12 +7,14 @@ import subprocess
 import sys
 
 import pytest
+from helpers import REPO, cli, run_cli
 
-from conftest import REPO, run_cli
 from control import DEFAULT_PARAMS_FILE
 from twin.calibrate import TARGETS_DIR, calibrated_params_text, load_targets
 from twin.errors import ParameterError
 from twin.sim.params import load_params
+
+pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
 
 SHORT = """controller = "asmc"
 scenario = "paper-sim"
@@ -28,8 +30,7 @@ eps = [1.0e-4, 1.0e-2]
 
 
 def _calibrate(*args):
-    return subprocess.run([sys.executable, "-m", "twin.calibrate", *args], capture_output=True, text=True,
-                          cwd=REPO, timeout=300)
+    return cli("twin.calibrate", *args)
 
 
 def test_shipped_targets_load():

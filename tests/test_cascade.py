@@ -6,12 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from helpers import PARAMS
 
-from control import CascadeAxis, CascadeGains, CascadeTuning, NominalAxis
+from control import CascadeAxis, CascadeGains, CascadeTuning
 from twin.sim.rows import MemorySink
 from twin.sim.simulation import RunConfig, prepare, run
 
-NOMINAL = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76)
+NOMINAL = PARAMS.plant["x1"]   # Table 1: Je 88.08, Be 467.2, L 45.5 (the numbers below)
 
 
 def test_tuning_rule_by_hand():

@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from helpers import run_cli
 
-from conftest import run_cli
+pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
 
 AXIS_KEYS = {"max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
              "table_mean_abs_error_m", "input_std_N"}

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from helpers import model_variant
 
-from conftest import model_variant
 from twin.errors import ModelError
 from twin.plant.feed_drive import FeedDrive
 

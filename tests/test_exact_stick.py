@@ -6,13 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from helpers import PARAMS
 from stick_slip import advance, tracking_errors
 
 from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
 from twin.sim.rows import MemorySink
 from twin.sim.simulation import RunConfig, build_controller, prepare, run
 
-JE, BE, L = 88.08, 467.2, 45.5
+JE, BE, L = PARAMS.plant["x1"].Je, PARAMS.plant["x1"].Be, PARAMS.plant["x1"].L
 
 
 def _moreau(x, v, F, h, n):

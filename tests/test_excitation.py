@@ -8,8 +8,8 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import REPO, run_cli
 
-from conftest import REPO, run_cli
 from control import OPEN_LOOP, OpenLoopAxis
 from twin.errors import ExcitationError, ParameterError
 from twin.reference.excitation import load_excitation
@@ -150,6 +150,7 @@ def test_excitation_and_open_loop_go_together(tmp_path, args, message):
     assert not (tmp_path / "m.json").exists()
 
 
+@pytest.mark.slow
 def test_outputs_never_overwrite_the_excitation(tmp_path):
     path = _write(tmp_path, PROFILE)
     before = path.read_bytes()
@@ -159,6 +160,7 @@ def test_outputs_never_overwrite_the_excitation(tmp_path):
         assert proc.stderr.count("\n") == 1 and path.read_bytes() == before
 
 
+@pytest.mark.slow
 def test_open_loop_run_through_the_cli(tmp_path):
     path = _write(tmp_path, PROFILE)
     out = tmp_path / "m.json"

@@ -11,12 +11,12 @@ import time
 
 import numpy as np
 import pytest
+from helpers import PARAMS, REPO, drop_element, model_variant, params_variant, run_cli, set_attributes
 
-from conftest import REPO, model_variant, params_variant, run_cli
 from control import AxisController, Controller, make_controller
 from twin.errors import ModelError, ParameterError
 from twin.plant.drive import Drive
-from twin.plant.feed_drive import FeedDrive
+from twin.plant.feed_drive import AXES, FeedDrive
 from twin.plant.profiles import SensingProfile
 from twin.plant.sensors import Encoder
 from twin.reference.trajectory import get_trajectory
@@ -50,7 +50,7 @@ class _Push(AxisController):
 def test_a_lost_loop_is_not_reported_ok():
     """When the axis runs away (error beyond 10 mm) the run stops, diverged, with the time."""
     plant = FeedDrive()
-    drive = Drive([124.76, 200.22], [p.current_limit_A for p in plant.params])
+    drive = Drive([PARAMS.plant[a].Kmu for a in AXES], [p.current_limit_A for p in plant.params])
     sensor = Encoder(SensingProfile(), [0.01, 0.01], 2e-4, np.random.default_rng(0))
     result = run_closed_loop(plant, Controller("push", {"x1": _Push(), "x2": _Push()}), drive, sensor,
                              get_trajectory("nominal"), 2.0, (0.0, 0.0), [])
@@ -58,6 +58,7 @@ def test_a_lost_loop_is_not_reported_ok():
     assert 0.05 < result.steps * 2e-4 < 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signals_end_the_run_cleanly(tmp_path, sig, status):
     out = tmp_path / "m.json"
@@ -135,23 +136,6 @@ def _model(tmp_path, edit):
     return str(model_variant(tmp_path, edit))
 
 
-def _set_attr(tag, name, **attrs):
-    def edit(root):
-        for el in root.iter(tag):
-            if el.get("name") == name:
-                el.attrib.update(attrs)
-    return edit
-
-
-def _drop(tag, name):
-    def edit(root):
-        for parent in root.iter():
-            for el in list(parent):
-                if el.tag == tag and el.get("name") == name:
-                    parent.remove(el)
-    return edit
-
-
 def _rename_all(old, new):
     def edit(root):
         for el in root.iter():
@@ -176,8 +160,9 @@ BAD_INPUTS = {
     "joint missing": (lambda d: ["--model", _model(d, _rename_all("x2", "y"))], "slide joint 'x2' is missing"),
     "tendon renamed": (lambda d: ["--model", _model(d, _rename_all("screw1", "ballscrew1"))],
                        "fixed tendon 'screw1' is missing"),
-    "actuator missing": (lambda d: ["--model", _model(d, _drop("motor", "motor1"))], "actuator 'motor1' is missing"),
-    "wrong joint type": (lambda d: ["--model", _model(d, _set_attr("joint", "rotor1", type="slide"))],
+    "actuator missing": (lambda d: ["--model", _model(d, drop_element("motor", "motor1"))],
+                         "actuator 'motor1' is missing"),
+    "wrong joint type": (lambda d: ["--model", _model(d, set_attributes("joint", "rotor1", type="slide"))],
                          "joint 'rotor1' must be a hinge joint"),
     "zero lead": (lambda d: ["--model", _model(d, _zero_lead)], "gives a lead of 0 m"),
     # trajectory files
@@ -229,6 +214,7 @@ def test_bad_input_is_one_line_status_2_and_leaves_no_outputs(tmp_path, case):
     assert not any(p.exists() for p in outputs)
 
 
+@pytest.mark.slow
 def test_divergence_finishes_the_recordings_with_a_failure_status(tmp_path):
     """A run that blows up stops at once, writes its metrics marked diverged and closes both
     recordings, readable, with the failure recorded."""
@@ -258,6 +244,7 @@ def test_saturated_current_for_long_stops_the_run(tmp_path):
     assert json.loads(out.read_text())["status"] == "diverged"
 
 
+@pytest.mark.slow
 def test_a_lost_loop_through_the_cli(tmp_path):
     """A cascade that believes the axis weighs 1 g is far too weak: the error passes 10 mm, the
     run stops there, exit 1, metrics marked diverged."""
@@ -282,7 +269,7 @@ class _WarnOnce(Sink):
 
 def test_a_mujoco_warning_stops_the_run():
     plant = FeedDrive()
-    drive = Drive([124.76, 200.22], [p.current_limit_A for p in plant.params])
+    drive = Drive([PARAMS.plant[a].Kmu for a in AXES], [p.current_limit_A for p in plant.params])
     sensor = Encoder(SensingProfile(), [0.01, 0.01], 2e-4, np.random.default_rng(0))
     controller = make_controller("cascade", load_params(), 2e-4, {"x1": 1248.0, "x2": 2002.0})
     result = run_closed_loop(plant, controller, drive, sensor, get_trajectory("nominal"), 2.0, (30.0, 30.0),
@@ -291,6 +278,7 @@ def test_a_mujoco_warning_stops_the_run():
     assert result.steps == 1000
 
 
+@pytest.mark.slow
 def test_a_recording_that_cannot_be_written_fails_alone(tmp_path):
     """A full disk (here /dev/full) under the MCAP file: the run goes on, the metrics and the Rerun
     recording are written, and the failure is one line with exit status 1."""
@@ -314,6 +302,7 @@ def test_an_unknown_gl_backend_is_one_line_and_exit_2():
         "twin: error: invalid value for environment variable MUJOCO_GL: bogus (unset it, or use egl, osmesa or glfw)"]
 
 
+@pytest.mark.slow
 def test_a_rerun_file_that_cannot_start_leaves_the_mcap_recording(tmp_path):
     mcap_path = tmp_path / "run.mcap"
     proc = run_cli("--duration", "0.3", "--no-render", "--rrd", "/dev/full", "--mcap", str(mcap_path))

@@ -9,8 +9,8 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import REPO, model_variant
 
-from conftest import REPO, model_variant
 from twin.frf import PEAK_PROMINENCE_DB, Settings, find_resonances, main, measure
 from twin.plant.feed_drive import CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
 
@@ -116,6 +116,7 @@ def test_peak_detection_on_a_known_resonance():
     assert PEAK_PROMINENCE_DB > 0
 
 
+@pytest.mark.slow
 def test_cli_writes_the_json_and_the_plot(tmp_path):
     out = tmp_path / "new" / "dir"
     proc = subprocess.run([sys.executable, "-m", "twin.frf", "--model", str(compliant_model(tmp_path)), "--axis", "x2",
@@ -178,6 +179,7 @@ def test_bad_model_missing_out_and_overwriting_an_input(tmp_path, capsys):
     assert not (tmp_path / "frf.png").exists()
 
 
+@pytest.mark.slow
 def test_the_cli_reports_a_usage_error_in_one_line():
     proc = subprocess.run([sys.executable, "-m", "twin.frf", "--model", "/nonexistent.xml", "--out", "/tmp/x"],
                           capture_output=True, text=True, cwd=REPO, timeout=60)

@@ -9,11 +9,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from helpers import REPO, cli, run_cli
 
-from conftest import REPO, run_cli
 from twin.errors import LogError
 from twin.identify import fit_axis, identify_log, load_log
 from twin.plant.feed_drive import DEFAULT_MODEL, FeedDrive
+
+pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
 
 _spec = importlib.util.spec_from_file_location("make_log", REPO / "scripts" / "make_log.py")
 make_log = importlib.util.module_from_spec(_spec)
@@ -35,10 +37,7 @@ def _varied_plant(tmp_path: Path, mass: float, damping: float, friction: float) 
 
 
 def _cli(*args, **kwargs):
-    import subprocess
-    import sys
-    return subprocess.run([sys.executable, "-m", "twin.identify", *args], capture_output=True, text=True,
-                          cwd=REPO, timeout=120, **kwargs)
+    return cli("twin.identify", *args, timeout=120, **kwargs)
 
 
 @pytest.mark.parametrize(("mass", "damping", "friction"), [(1.3, 0.75, 1.2), (0.7, 1.4, 0.8), (1.1, 1.0, 1.4)])

@@ -141,6 +141,7 @@ def test_the_cache_falls_back_to_a_writable_directory(tmp_path, monkeypatch):
     assert jit_module.cache_directory.__wrapped__(str(sources)).parent == tmp_path / "cache"
 
 
+@pytest.mark.slow
 def test_a_cold_cache_says_it_compiles_once_and_a_warm_one_is_silent(tmp_path):
     """Cold: runs on two worker processes compile once, in the parent, and say so on one line. Warm: silent."""
     env = {**os.environ, jit_module.CACHE_ENV: str(tmp_path / "cache")}

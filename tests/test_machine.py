@@ -6,8 +6,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from helpers import run_cli
 
-from conftest import run_cli
 from control import CONTROLLERS
 from twin.errors import ParameterError
 from twin.plant.feed_drive import COGGING, LUGRE_BRISTLE, LUGRE_LEVELS, FeedDrive, passive_elements

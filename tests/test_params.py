@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from helpers import params_variant
 
-from conftest import params_variant
 from twin.errors import ParameterError
 from twin.sim.params import load_params
 

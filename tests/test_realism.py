@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from helpers import PARAMS, run_cli
 
-from conftest import run_cli
 from twin.plant.drive import Drive
-from twin.plant.feed_drive import FeedDrive
+from twin.plant.feed_drive import AXES, FeedDrive
 from twin.plant.profiles import PROFILES, DriveProfile, SensingProfile
 from twin.plant.sensors import Encoder
 from twin.sim.rows import MemorySink
@@ -66,7 +66,7 @@ def test_velocity_filter_is_first_order():
 
 
 def _drive(profile, rng=None):
-    return Drive([124.76, 200.22], [10.0, 10.0], profile, 2e-4, rng)
+    return Drive([PARAMS.plant[a].Kmu for a in AXES], [10.0, 10.0], profile, 2e-4, rng)
 
 
 def test_drive_delay_lag_saturation():
@@ -92,6 +92,7 @@ def test_drive_noise_and_ripple():
     assert ripple.apply([124.76, 0.0], plant)[0] == pytest.approx(1.01, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_same_seed_same_numbers_different_seed_different_numbers(tmp_path):
     """A realistic scenario run twice with one seed gives identical metrics JSON; another seed does not."""
     paths = [tmp_path / f"{name}.json" for name in ("a", "b", "c")]

@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
+from helpers import REPO, run_cli
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from PIL import Image
 
-from conftest import REPO, run_cli
+pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
 
 DURATION_S = 0.6
 STEPS = 3000

@@ -2,22 +2,15 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
+import pytest
+from helpers import cli, script
 
-from conftest import REPO
-
-
-def _script(name, *args):
-    proc = subprocess.run([sys.executable, str(REPO / "scripts" / name), *args], capture_output=True, text=True,
-                          cwd=REPO, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    return proc
+pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
 
 
 def test_paper_sim_script(tmp_path):
     out = tmp_path / "paper-sim.md"
-    _script("paper_sim.py", "--duration", "0.3", "--out", str(out))
+    script("paper_sim.py", "--duration", "0.3", "--out", str(out))
     text = out.read_text()
     for needle in ("| asmcu |", "| asmc |", "| cascade |", "ASMCU/ASMC paper", "| literal | 1 |", "(2.50)"):
         assert needle in text
@@ -25,22 +18,21 @@ def test_paper_sim_script(tmp_path):
 
 def test_model_report_script(tmp_path):
     out = tmp_path / "model-report.md"
-    _script("model_report.py", "--out", str(out))
+    script("model_report.py", "--out", str(out))
     text = out.read_text()
     assert "## Table 1 by identification" in text and "| x2 | Je [N s^2/m] |" in text
 
 
 def test_paper_experiment_script(tmp_path):
     out = tmp_path / "paper-experiment.md"
-    _script("paper_experiment.py", "--seeds", "2", "--duration", "0.3", "--out", str(out))
+    script("paper_experiment.py", "--seeds", "2", "--duration", "0.3", "--out", str(out))
     text = out.read_text()
     for needle in ("| asmcig |", "(44.3)", "energy, ASMCU / ASMCIG", "One sample of computation delay"):
         assert needle in text
 
 
 def _reproduce(*args):
-    return subprocess.run([sys.executable, "-m", "twin.reproduce", *args], capture_output=True, text=True, cwd=REPO,
-                          timeout=300)
+    return cli("twin.reproduce", *args)
 
 
 def test_reproduce_command_reduced(tmp_path):
@@ -71,7 +63,7 @@ def test_reproduce_bad_input_is_one_line(tmp_path):
 
 def test_bench_script(tmp_path):
     out = tmp_path / "performance.md"
-    _script("bench.py", "--duration", "0.05", "--repeat", "1", "--variants", "4", "--singles", "1",
+    script("bench.py", "--duration", "0.05", "--repeat", "1", "--variants", "4", "--singles", "1",
             "--batch-duration", "0.05", "--process-duration", "0.05", "--sweep-variants", "2", "--sweep-duration",
             "0.05", "--soak", "0.2", "--out", str(out))
     text = out.read_text()

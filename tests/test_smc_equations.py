@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
+from helpers import PARAMS
 from scipy.integrate import solve_ivp
 
-from control import NominalAxis, Readings, SlidingModeAxis, SMCConstants, SMCGains
+from control import Readings, SlidingModeAxis
 from control.adaptive_gain import adaptive_gain_rate, adaptive_gain_step
 from control.compensator import (
     adaptive_mu_step,
@@ -21,9 +23,9 @@ from control.reference_model import ReferenceModel
 from control.sliding_surface import psi, sliding_surface
 from control.smc import control_law
 
-X1 = NominalAxis(Je=88.08, Be=467.2, L=45.5, Kmu=124.76)
-TABLE2 = SMCGains(lam=510.0, k=1000.0, alpha=10.0, gamma=1.5, rho=3.0, beta=5.0, delta=0.1, lam_ig=850.0)
-CONSTANTS = SMCConstants(kbar=math.acosh(2.0) / 1e-5, e_max=1e-5, xi=1.3e6, eps=3.8147e-4, varpi=100.0, zeta=1000.0)
+X1 = PARAMS.plant["x1"]                 # Table 1 (88.08, 467.2, 45.5, 124.76: the numbers worked by hand below)
+TABLE2 = PARAMS.presets["sim"]["x1"]    # Table 2 (lambda 510, k 1000, gamma 1.5, beta 5, ...)
+CONSTANTS = dataclasses.replace(PARAMS.smc, kbar=math.acosh(2.0) / PARAMS.smc.e_max)  # kbar exact: psi(e_max) = 2 beta
 
 
 def test_eq8_psi():

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import math
 
+from helpers import PARAMS
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from control import NominalAxis, Readings, SlidingModeAxis, SMCConstants, SMCGains
+from control import Readings, SlidingModeAxis
 
-X2 = NominalAxis(Je=97.9, Be=631.0, L=54.8, Kmu=200.22)
-GAINS = SMCGains(lam=510.0, k=1000.0, alpha=10.0, gamma=1.5, rho=3.0, beta=5.0, delta=0.1, lam_ig=850.0)
-CONSTANTS = SMCConstants(kbar=1.3169578969e5, e_max=1e-5, xi=1.3e6, eps=3.8147e-4, varpi=100.0, zeta=1000.0)
+X2 = PARAMS.plant["x2"]
+GAINS = PARAMS.presets["sim"]["x2"]
+CONSTANTS = PARAMS.smc
 
 positions = st.floats(-0.3, 0.3, allow_nan=False)
 velocities = st.floats(-0.5, 0.5, allow_nan=False)

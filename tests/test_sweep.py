@@ -4,17 +4,16 @@ from __future__ import annotations
 
 import csv
 import subprocess
-import sys
 
 import pytest
+from helpers import cli
 from PIL import Image
 
-from conftest import REPO
+pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
 
 
 def _sweep(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "twin.sweep", *args], capture_output=True, text=True, cwd=REPO,
-                          timeout=timeout)
+    return cli("twin.sweep", *args, timeout=timeout)
 
 
 def test_a_grid_sweep_writes_one_row_per_controller_and_variant_and_a_heat_map(tmp_path):

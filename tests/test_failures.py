@@ -313,3 +313,15 @@ def test_a_rerun_file_that_cannot_start_leaves_the_mcap_recording(tmp_path):
     from mcap.reader import make_reader
     with mcap_path.open("rb") as fh:
         assert sum(1 for _ in make_reader(fh).iter_messages()) == 2 * 1500 + 1500   # /x1, /x2 and /xy per period
+
+
+@pytest.mark.slow
+def test_a_mujoco_warning_is_one_line_and_never_a_log_file(tmp_path):
+    """A model whose physics MuJoCo flags (a huge initial carriage velocity: mjWARN_BADQVEL) fails the run with
+    one line that names the warning; MuJoCo prints nothing raw and writes no MUJOCO_LOG.TXT."""
+    model = model_variant(tmp_path, set_attributes("key", "home", qvel="0 1e200 0 0"))
+    proc = run_cli("--model", str(model), "--duration", "0.05", "--no-render", cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert "mjWARN_BADQVEL" in proc.stderr and proc.stderr.count("\n") == 1
+    assert "WARNING" not in proc.stdout + proc.stderr
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -12,7 +12,9 @@ everywhere without touching code.
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import ctypes
 import hashlib
 import math
 from dataclasses import dataclass
@@ -44,6 +46,28 @@ solver leaves round-off of 1e-20..1e-16 m/s on a held rotor, and eq. (12)'s ``L*
 each sign flip of it into a full +-L step (docs/model.md, "Exact stick"). Real motion is far above
 the bound: one 50 us step of 1 mN net force on the lightest axis gives 6e-10 m/s; an axis at
 1 pm/s covers 2e-16 m per control period."""
+
+
+_WARNING_HANDLER = ctypes.CFUNCTYPE(None, ctypes.c_char_p)
+
+
+@contextlib.contextmanager
+def mujoco_warnings_captured():
+    """Collect MuJoCo's warning messages (a list, yielded) instead of letting MuJoCo print them raw and
+    append them to MUJOCO_LOG.TXT in the working directory; the previous handler is put back after.
+
+    The handler is a C callback (ctypes takes the GIL for it), so it also serves the compiled control
+    period, which steps MuJoCo without holding the GIL. Which simulation warned is read from each
+    one's own counters (:meth:`FeedDrive.warnings`); these are the texts.
+    """
+    messages: list[str] = []
+    handler = _WARNING_HANDLER(lambda text: messages.append(" ".join(text.decode(errors="replace").split())))
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(handler)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 def physics_substeps(timestep_s: float, period_s: float = CONTROL_PERIOD_S) -> int:

@@ -35,7 +35,7 @@ from control.base import CompiledController, Controller
 from control.jit import announce_compiling
 from twin.plant import period
 from twin.plant.drive import Drive
-from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, FeedDrive, physics_substeps
+from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, FeedDrive, mujoco_warnings_captured, physics_substeps
 from twin.plant.sensors import Encoder
 from twin.reference.trajectory import Trajectory
 from twin.sim import kernel
@@ -144,11 +144,11 @@ def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller],
 
     stop: list[str] = []
     failure = ""
-    with signals_stop_the_loop(stop, run.stop_flag), run.threads():
+    with signals_stop_the_loop(stop, run.stop_flag), run.threads(), mujoco_warnings_captured() as warned:
         try:
             n_steps = round(duration_s / period_s)
             for start in range(0, n_steps, block_steps):
-                run.block(start, min(block_steps, n_steps - start), trajectory, sinks)
+                run.block(start, min(block_steps, n_steps - start), trajectory, sinks, warned)
                 if stop or run.stop_flag[0] or not run.running().any():
                     break
         except KeyboardInterrupt as exc:    # a signal the handlers did not see: stop the threads' periods
@@ -217,7 +217,8 @@ class _Variants:
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
 
-    def block(self, start: int, nb: int, trajectory: Trajectory, sinks: Sequence[Sequence[Sink]]) -> None:
+    def block(self, start: int, nb: int, trajectory: Trajectory, sinks: Sequence[Sequence[Sink]],
+              warned: Sequence[str] = ()) -> None:
         """Run periods ``start`` to ``start + nb - 1`` and hand each variant's rows to its sinks."""
         t = (start + np.arange(nb)) * self.period_s
         ref = np.ascontiguousarray(np.stack([r.T for r in trajectory.sample(t)], axis=1))
@@ -231,11 +232,11 @@ class _Variants:
             except KeyboardInterrupt:       # let the threads stop at their next period, keep what they ran
                 self.stop_flag[0] = 1
                 counts = [f.result() for f in futures]
-                self._record(start, t, running, counts, sinks)
+                self._record(start, t, running, counts, sinks, warned)
                 raise
         else:
             counts = [self._run_group(self.groups[0], start, tail)]
-        self._record(start, t, running, counts, sinks)
+        self._record(start, t, running, counts, sinks, warned)
 
     def _run_group(self, group: np.ndarray, start: int, tail: tuple) -> int:
         lo, hi = group[0], group[-1] + 1
@@ -246,7 +247,7 @@ class _Variants:
         return kernel.run_block(self._axes, self._axes, None, loop)
 
     def _record(self, start: int, t: np.ndarray, running: np.ndarray, counts: Sequence[int],
-                sinks: Sequence[Sequence[Sink]]) -> None:
+                sinks: Sequence[Sequence[Sink]], warned: Sequence[str]) -> None:
         """Each running variant's rows (up to where it stopped) and snapshots to its sinks; its warnings."""
         for group, count in zip(self.groups, counts):
             for i in group[running[group]]:
@@ -264,8 +265,9 @@ class _Variants:
                     self.messages[i] = stop_message(self.variants[i], self.period_s, self.drive.current_limits_A)
                 elif self.plants[i].warnings():
                     self.variants["ended"][i] = start + mine
+                    text = f" ({warned[-1]})" if warned and len(self.plants) == 1 else ""   # a batch: whose?
                     self.messages[i] = (f"simulation unstable before t = {(self.recorded[i] * self.period_s):.4f} s: "
-                                        f"MuJoCo warning {', '.join(self.plants[i].warnings())}")
+                                        f"MuJoCo warning {', '.join(self.plants[i].warnings())}{text}")
 
     def results(self, signal_name: str | None, failure: str) -> list[RunResult]:
         """How each variant ended: stopped by a bound or a warning, by a failure of the law, by a signal, or ok."""

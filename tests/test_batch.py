@@ -73,3 +73,16 @@ def test_a_mass_factor_is_the_plant_of_the_mjcf_with_that_mass(tmp_path):
 def test_a_batch_only_varies_the_variation():
     with pytest.raises(ParameterError, match="only their variation"):
         run_batch([RunConfig(duration_s=0.1), RunConfig(duration_s=0.2)])
+
+
+def test_a_variant_that_mujoco_warns_about_stops_as_its_single_run_does(tmp_path):
+    """Each variant's MuJoCo warnings are its own (one thread's flag per group of variants): a batch on
+    2 threads gives each variant the status, periods and message of its single run."""
+    from helpers import set_attributes
+    model = model_variant(tmp_path, set_attributes("key", "home", qvel="0 1e200 0 0"))
+    configs = [RunConfig(model=model, duration_s=0.1, variation=v) for v in ((), (("disturbance_N", 10.0),))]
+    for (result, report), config in zip(run_batch(configs, nthread=2), configs):
+        alone, alone_report = run(prepare(config))
+        assert result.status == alone.status == "diverged"
+        assert (result.steps, result.message) == (alone.steps, alone.message.split(" (")[0])
+        assert "MuJoCo warning mjWARN_BADQVEL" in result.message and result.steps == 0

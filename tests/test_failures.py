@@ -323,5 +323,6 @@ def test_a_mujoco_warning_is_one_line_and_never_a_log_file(tmp_path):
     proc = run_cli("--model", str(model), "--duration", "0.05", "--no-render", cwd=tmp_path)
     assert proc.returncode == 1, proc.stderr
     assert "mjWARN_BADQVEL" in proc.stderr and proc.stderr.count("\n") == 1
+    assert "unstable at t = 0.0000 s" in proc.stderr        # the very period whose physics warned
     assert "WARNING" not in proc.stdout + proc.stderr
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

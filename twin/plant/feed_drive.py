@@ -17,6 +17,7 @@ import copy
 import ctypes
 import hashlib
 import math
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,6 +50,23 @@ the bound: one 50 us step of 1 mN net force on the lightest axis gives 6e-10 m/s
 
 
 _WARNING_HANDLER = ctypes.CFUNCTYPE(None, ctypes.c_char_p)
+_THIS_THREAD = threading.local()
+
+
+def flag_warnings_here(flag: np.ndarray | None, texts: list[str] | None = None) -> None:
+    """While :func:`mujoco_warnings_captured` is in force, count each MuJoCo warning raised in the calling
+    thread in ``flag[0]`` and keep its text in ``texts`` (None: stop). The compiled period reads the
+    flag after each period's physics, so a warning stops its simulation at that very period."""
+    _THIS_THREAD.flag, _THIS_THREAD.texts = flag, texts
+
+
+def _on_warning(text: bytes) -> None:
+    message = " ".join(text.decode(errors="replace").split())
+    flag, texts = getattr(_THIS_THREAD, "flag", None), getattr(_THIS_THREAD, "texts", None)
+    if flag is not None:
+        flag[0] += 1
+    if texts is not None:
+        texts.append(message)
 
 
 @contextlib.contextmanager
@@ -57,15 +75,15 @@ def mujoco_warnings_captured():
     append them to MUJOCO_LOG.TXT in the working directory; the previous handler is put back after.
 
     The handler is a C callback (ctypes takes the GIL for it), so it also serves the compiled control
-    period, which steps MuJoCo without holding the GIL. Which simulation warned is read from each
-    one's own counters (:meth:`FeedDrive.warnings`); these are the texts.
+    period, which steps MuJoCo without holding the GIL; each thread's warnings go where
+    :func:`flag_warnings_here` says, which simulation warned is in its own counters
+    (:meth:`FeedDrive.warnings`).
     """
-    messages: list[str] = []
-    handler = _WARNING_HANDLER(lambda text: messages.append(" ".join(text.decode(errors="replace").split())))
+    handler = _WARNING_HANDLER(_on_warning)
     previous = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(handler)
     try:
-        yield messages
+        yield
     finally:
         mujoco.set_mju_user_warning(previous)
 

@@ -45,8 +45,8 @@ from twin.sim.rows import AXIS_COLUMNS
     "table/acc_m_s2", "error_m", "table_error_m", "force_cmd_N", "current_A"))
 WIDTH = len(AXIS_COLUMNS)
 """Columns per axis; axis k's start at 1 + k*WIDTH (column 0 is the time)."""
-RUNNING, POSITION, TRACKING, FORCE_BOUND, SATURATION = range(5)
-"""Why a variant stopped (its ``reason``): still running, or the bound it broke."""
+RUNNING, POSITION, TRACKING, FORCE_BOUND, SATURATION, WARNING = range(6)
+"""Why a variant stopped (its ``reason``): still running, the bound it broke, or a MuJoCo warning."""
 
 DIVERGENCE_BOUND_M = 1.0
 """A measured position beyond +-1 m (several times any travel) means the simulation blew up."""
@@ -95,9 +95,11 @@ def sense(cfg, ptr, v, j, t_s, ref, noise, row, snapshots, first_period):
 
 
 @jit
-def actuate(cfg, ptr, v, j, first_period, noise, row):
+def actuate(cfg, ptr, v, j, first_period, noise, row, warned):
     """Check period j's command, drive it, step the physics and complete the row; False if the
-    variant stopped here (``v`` says why; its row is not part of the record)."""
+    variant stopped here (``v`` says why; its row is not part of the record). ``warned[0]`` counts
+    the MuJoCo warnings of this thread (twin.plant.feed_drive.flag_warnings_here): one raised by
+    this period's physics stops the variant (MuJoCo has reset its state)."""
     axes = cfg.rotor_qpos.shape[0]
     period = first_period + j
     for k in range(axes):
@@ -134,6 +136,10 @@ def actuate(cfg, ptr, v, j, first_period, noise, row):
         row[b + TABLE_POS], row[b + TABLE_VEL] = qpos[cfg.slide_qpos[k]], qvel[cfg.slide_dof[k]]
     for _ in range(cfg.nsub):
         _call_mj_step(cfg.mj_step, ptr[MODEL], ptr[DATA])
+    if warned[0]:
+        warned[0] = 0
+        _end(v, period, WARNING, 0, 0.0)
+        return False
     for k in range(axes):
         b = 1 + k * WIDTH
         row[b + TABLE_ACC] = (qvel[cfg.slide_dof[k]] - row[b + TABLE_VEL]) / cfg.period_s
@@ -170,9 +176,10 @@ def run_block(gains, state, data, loop):
     The law of every axis is :func:`law_step`, with ``gains`` and ``state`` of shape
     (variants, axes). Compiled, this is the whole period in machine code; run by Python, the
     gains are the axes' AxisControllers (a law written in Python, called every period).
-    The block ends early when ``stop[0]`` is set (by a signal) or no variant runs any more.
+    The block ends early when ``stop[0]`` is set (by a signal) or no variant runs any more;
+    ``warned`` is the thread's count of MuJoCo warnings (see :func:`actuate`).
     """
-    cfg, ptrs, variants, times_s, ref, sensor_noise, drive_noise, rows, snapshots, first_period, stop = loop
+    cfg, ptrs, variants, times_s, ref, sensor_noise, drive_noise, rows, snapshots, first_period, stop, warned = loop
     c = cfg[0]
     axes = c.rotor_qpos.shape[0]
     signals = (rows.shape[2] - 1 - axes * WIDTH) // axes
@@ -192,7 +199,7 @@ def run_block(gains, state, data, loop):
                 row[b + FORCE] = law_step(gains[i, k], state[i, k], data, row[b + REF_POS], row[b + REF_VEL],
                                           row[b + REF_ACC], row[b + MEAS_POS], row[b + MEAS_VEL],
                                           row[s:s + signals])
-            actuate(c, ptrs[i], v, j, first_period, drive_noise, row)
+            actuate(c, ptrs[i], v, j, first_period, drive_noise, row, warned)
         if not running:
             return j
     return times_s.shape[0]

@@ -35,7 +35,14 @@ from control.base import CompiledController, Controller
 from control.jit import announce_compiling
 from twin.plant import period
 from twin.plant.drive import Drive
-from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, FeedDrive, mujoco_warnings_captured, physics_substeps
+from twin.plant.feed_drive import (
+    AXES,
+    CONTROL_PERIOD_S,
+    FeedDrive,
+    flag_warnings_here,
+    mujoco_warnings_captured,
+    physics_substeps,
+)
 from twin.plant.sensors import Encoder
 from twin.reference.trajectory import Trajectory
 from twin.sim import kernel
@@ -70,11 +77,17 @@ class RunResult:
     signal: str | None = None
 
 
-def stop_message(variant: np.void, period_s: float, current_limits_A: Sequence[float]) -> str:
-    """Why a variant stopped, from the bound it broke (twin.sim.kernel's ``reason`` of ``variant``)."""
+def stop_message(variant: np.void, period_s: float, current_limits_A: Sequence[float],
+                 warnings: Sequence[str] = (), warning_texts: Sequence[str] = ()) -> str:
+    """Why a variant stopped, from the bound it broke (twin.sim.kernel's ``reason`` of ``variant``), or
+    the MuJoCo warnings its simulation raised (names, and the texts MuJoCo gave, if known)."""
     t_s, axis, value = variant["ended"] * period_s, int(variant["reason_axis"]), float(variant["reason_value"])
     if variant["reason"] == kernel.SATURATION:
         return saturation_message(t_s, axis, current_limits_A)
+    if variant["reason"] == kernel.WARNING:
+        text = f" ({warning_texts[-1]})" if warning_texts else ""
+        return (f"simulation unstable at t = {t_s:.4f} s: MuJoCo warning "
+                f"{', '.join(warnings) or 'raised'}{text}")
     why = {
         kernel.POSITION: f"measured position of axis {axis + 1} is {value:.6g} m "
                          f"(beyond +-{DIVERGENCE_BOUND_M:g} m or not a number)",
@@ -144,11 +157,11 @@ def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller],
 
     stop: list[str] = []
     failure = ""
-    with signals_stop_the_loop(stop, run.stop_flag), run.threads(), mujoco_warnings_captured() as warned:
+    with signals_stop_the_loop(stop, run.stop_flag), run.threads(), mujoco_warnings_captured():
         try:
             n_steps = round(duration_s / period_s)
             for start in range(0, n_steps, block_steps):
-                run.block(start, min(block_steps, n_steps - start), trajectory, sinks, warned)
+                run.block(start, min(block_steps, n_steps - start), trajectory, sinks)
                 if stop or run.stop_flag[0] or not run.running().any():
                     break
         except KeyboardInterrupt as exc:    # a signal the handlers did not see: stop the threads' periods
@@ -192,6 +205,8 @@ class _Variants:
         self.groups = np.array_split(np.arange(n), max(1, min(threads, n)))
         self.recorded = np.zeros(n, dtype=np.int64)     # periods recorded per variant
         self.messages = [""] * n
+        self.warning_texts: list[str] = []
+        """MuJoCo's warning texts, as they came (list.append is atomic: the threads share it)."""
         self._pool: ThreadPoolExecutor | None = None
         if self.compiled:
             law = controllers[0].law
@@ -217,8 +232,7 @@ class _Variants:
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
 
-    def block(self, start: int, nb: int, trajectory: Trajectory, sinks: Sequence[Sequence[Sink]],
-              warned: Sequence[str] = ()) -> None:
+    def block(self, start: int, nb: int, trajectory: Trajectory, sinks: Sequence[Sequence[Sink]]) -> None:
         """Run periods ``start`` to ``start + nb - 1`` and hand each variant's rows to its sinks."""
         t = (start + np.arange(nb)) * self.period_s
         ref = np.ascontiguousarray(np.stack([r.T for r in trajectory.sample(t)], axis=1))
@@ -232,22 +246,27 @@ class _Variants:
             except KeyboardInterrupt:       # let the threads stop at their next period, keep what they ran
                 self.stop_flag[0] = 1
                 counts = [f.result() for f in futures]
-                self._record(start, t, running, counts, sinks, warned)
+                self._record(start, t, running, counts, sinks)
                 raise
         else:
             counts = [self._run_group(self.groups[0], start, tail)]
-        self._record(start, t, running, counts, sinks, warned)
+        self._record(start, t, running, counts, sinks)
 
     def _run_group(self, group: np.ndarray, start: int, tail: tuple) -> int:
         lo, hi = group[0], group[-1] + 1
+        warned = np.zeros(1, dtype=np.int64)
         loop = (self.cfg, self.ptrs[lo:hi], self.variants[lo:hi], *tail, self.rows[lo:hi], self.snaps[lo:hi], start,
-                self.stop_flag)
-        if self.compiled:
-            return self._block(self._gains[lo:hi], self._states[lo:hi], self.controllers[0].data, loop)
-        return kernel.run_block(self._axes, self._axes, None, loop)
+                self.stop_flag, warned)
+        flag_warnings_here(warned, self.warning_texts)    # this thread runs this group's physics
+        try:
+            if self.compiled:
+                return self._block(self._gains[lo:hi], self._states[lo:hi], self.controllers[0].data, loop)
+            return kernel.run_block(self._axes, self._axes, None, loop)
+        finally:
+            flag_warnings_here(None)
 
     def _record(self, start: int, t: np.ndarray, running: np.ndarray, counts: Sequence[int],
-                sinks: Sequence[Sequence[Sink]], warned: Sequence[str]) -> None:
+                sinks: Sequence[Sequence[Sink]]) -> None:
         """Each running variant's rows (up to where it stopped) and snapshots to its sinks; its warnings."""
         for group, count in zip(self.groups, counts):
             for i in group[running[group]]:
@@ -262,12 +281,13 @@ class _Variants:
                     for sink in sinks[i]:
                         sink.write_snapshots(times, self.snaps[i, :taken].copy())
                 if ended >= 0:
-                    self.messages[i] = stop_message(self.variants[i], self.period_s, self.drive.current_limits_A)
-                elif self.plants[i].warnings():
+                    texts = self.warning_texts if len(self.plants) == 1 else ()   # a batch's: whose is which?
+                    self.messages[i] = stop_message(self.variants[i], self.period_s, self.drive.current_limits_A,
+                                                    self.plants[i].warnings(), texts)
+                elif self.plants[i].warnings():    # raised outside a period's physics: seen at the block's end
                     self.variants["ended"][i] = start + mine
-                    text = f" ({warned[-1]})" if warned and len(self.plants) == 1 else ""   # a batch: whose?
                     self.messages[i] = (f"simulation unstable before t = {(self.recorded[i] * self.period_s):.4f} s: "
-                                        f"MuJoCo warning {', '.join(self.plants[i].warnings())}{text}")
+                                        f"MuJoCo warning {', '.join(self.plants[i].warnings())}")
 
     def results(self, signal_name: str | None, failure: str) -> list[RunResult]:
         """How each variant ended: stopped by a bound or a warning, by a failure of the law, by a signal, or ok."""

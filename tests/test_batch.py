@@ -81,8 +81,8 @@ def test_a_variant_that_mujoco_warns_about_stops_as_its_single_run_does(tmp_path
     from helpers import set_attributes
     model = model_variant(tmp_path, set_attributes("key", "home", qvel="0 1e200 0 0"))
     configs = [RunConfig(model=model, duration_s=0.1, variation=v) for v in ((), (("disturbance_N", 10.0),))]
-    for (result, report), config in zip(run_batch(configs, nthread=2), configs):
-        alone, alone_report = run(prepare(config))
+    for (result, _), config in zip(run_batch(configs, nthread=2), configs):
+        alone, _ = run(prepare(config))
         assert result.status == alone.status == "diverged"
         assert (result.steps, result.message) == (alone.steps, alone.message.split(" (")[0])
         assert "MuJoCo warning mjWARN_BADQVEL" in result.message and result.steps == 0

@@ -63,7 +63,7 @@ def timed_run(controller: str, duration_s: float, model: Path = DEFAULT_MODEL) -
     physics of the same run, i.e. mj_step(m, d, nsub) once per period replaying its currents."""
     setup = prepare(RunConfig(controller=controller, duration_s=duration_s, model=model))
     law, memory = build_controller(setup), MemorySink()
-    result, _ = run(setup, [memory], law)      # the currents to replay (and the compile cache warm)
+    result = run(setup, [memory], law)         # the currents to replay (and the compile cache warm)
     if result.status != "ok":
         raise SystemExit(f"bench: {controller} {result.status}: {result.message}")
     start = time.perf_counter()

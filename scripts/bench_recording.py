@@ -34,7 +34,7 @@ def _timed_run(duration: float, options: RecordingOptions) -> float:
     controller = build_controller(setup)
     recorders = open_recorders(setup, options, controller.signal_names)
     start = time.perf_counter()
-    result, _ = run(setup, recorders.sinks, controller, recorders.block_steps)
+    result = run(setup, recorders.sinks, controller, recorders.block_steps)
     recorders.close()
     elapsed = time.perf_counter() - start
     if result.status != "ok":

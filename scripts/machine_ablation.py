@@ -97,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
                     for controller in PAPER_CONTROLLERS:
                         config = RunConfig(controller=controller, scenario=scenario, model=model,
                                            duration_s=args.duration, delay_steps=delay)
-                        _, report = run(prepare(config))
+                        report = run(prepare(config)).to_json()
                         rows.append(row(name, scenario, delay, controller, report))
     head = ["model", "scenario", "controller", "status", "max x1", "max x2", "true max x1", "true max x2",
             "mean x1", "mean x2", "std u x1 [N]", "std u x2 [N]", "energy [J]"]

@@ -41,7 +41,7 @@ RUNS = {
 def digests(config: RunConfig) -> dict:
     """The run's columns and, per column, the digests of its 100-period blocks (hex)."""
     memory = MemorySink()
-    result, _ = run(prepare(config), [memory])
+    result = run(prepare(config), [memory])
     table = np.ascontiguousarray(memory.table())
     return {"status": result.status, "periods": int(table.shape[0]),
             "columns": {name: [hashlib.blake2b(table[start:start + BLOCK, j].tobytes(), digest_size=8).hexdigest()

@@ -37,7 +37,7 @@ def make_log(model: Path, out: Path, duration_s: float = 4.0, seed: int = 0, pro
         np.savetxt(excitation, np.column_stack([t, currents]), delimiter=",", header="t,i1,i2", comments="",
                    fmt="%.17g")
         memory = MemorySink()
-        result, _ = run(prepare(RunConfig(controller="open-loop", excitation=excitation, model=model,
+        result = run(prepare(RunConfig(controller="open-loop", excitation=excitation, model=model,
                                           profile=profile, seed=seed, duration_s=duration_s)), [memory])
     if result.status != "ok":
         raise SystemExit(f"make_log: the run {result.status}: {result.message}")

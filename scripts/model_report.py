@@ -65,15 +65,16 @@ def closed_loop(model: Path) -> list[str]:
     rows, slip_rows = [], []
     for name in NAMED:
         mem = MemorySink()
-        result, report = run(prepare(RunConfig(controller="cascade", model=model, trajectory=name)), [mem])
+        outcome = run(prepare(RunConfig(controller="cascade", model=model, trajectory=name)), [mem])
+        report = outcome.to_json()
         for axis, m in report["axes"].items():
             rows.append([name, axis, f"{m['max_abs_error_m'] * 1e6:.3f}", f"{m['mean_abs_error_m'] * 1e6:.4f}",
                          f"{m['rms_error_m'] * 1e6:.4f}", f"{m['input_std_N']:.2f}", f"{m['max_abs_current_A']:.3f}"])
             slip = np.abs(mem[f"{axis}/table/pos_m"] - mem[f"{axis}/meas/pos_m"]).max()
             peak = np.abs(mem[f"{axis}/table/vel_m_s"]).max()
             slip_rows.append([name, axis, f"{peak * 1e3:.1f}", f"{slip * 1e12:.1f} pm"])
-        if result.status != "ok":
-            raise SystemExit(f"{name}: run {result.status}: {result.message}")
+        if not outcome.ok:
+            raise SystemExit(f"{name}: run {outcome.status}: {outcome.message}")
     return ["## Screw coupling slip", "", "Largest |x - p/(2 pi) theta| over a closed-loop run (cascade):", "",
             *markdown_table(["trajectory", "axis", "peak speed [mm/s]", "max slip"], slip_rows), "",
             "## Cascade baseline (d = 30 N, ideal measurement)", "",

@@ -45,10 +45,10 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     keys = [(c, s) for c in CONTROLLERS for s in range(args.seeds)]
     delayed_names = ("asmc", "asmcig", "asmcu")
-    results = run_many([RunConfig(controller=c, scenario="paper-experiment", seed=s, duration_s=args.duration)
-                        for c, s in keys]
-                       + [RunConfig(controller=c, scenario="paper-experiment", seed=0, delay_steps=1,
-                                    duration_s=args.duration) for c in delayed_names])
+    results = [r.to_json() for r in run_many(
+        [RunConfig(controller=c, scenario="paper-experiment", seed=s, duration_s=args.duration) for c, s in keys]
+        + [RunConfig(controller=c, scenario="paper-experiment", seed=0, delay_steps=1, duration_s=args.duration)
+           for c in delayed_names])]
     reports, delayed = results[:len(keys)], dict(zip(delayed_names, results[len(keys):]))
     trials = {c: [r for (name, _), r in zip(keys, reports) if name == c] for c in CONTROLLERS}
     r0 = reports[0]

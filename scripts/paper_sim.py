@@ -80,7 +80,7 @@ def _compensated_runs(duration: float | None, adapt_mu: bool) -> dict[str, dict]
         controller = sliding_mode(name, setup.params, CONTROL_PERIOD_S, {}, setup.preset, adaptive=adaptive,
                                   compensated=True, adapt_mu=adapt_mu)
         mem = MemorySink()
-        _, report = run(setup, [mem], controller)
+        report = run(setup, [mem], controller).to_json()
         report["z_min_x1_mm"] = float(mem["x1/ctrl/z_m"].min() * 1e3)
         out[name] = report
     return out
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         sweep_keys = [(c, eps) for eps in EPS_SWEEP for c in ("asmc", "asmcu")]
         sweep_configs = [RunConfig(controller=c, params=_eps_params(Path(tmp), eps), duration_s=args.duration)
                          for c, eps in sweep_keys]
-        results = run_many(main_configs + ablation_configs + sweep_configs)
+        results = [r.to_json() for r in run_many(main_configs + ablation_configs + sweep_configs)]
     reports = dict(zip(CONTROLLERS, results[:len(CONTROLLERS)]))
     ablated = dict(zip(ablation_keys, results[len(CONTROLLERS):len(CONTROLLERS) + len(ablation_keys)]))
     sweep = dict(zip(sweep_keys, results[len(CONTROLLERS) + len(ablation_keys):]))

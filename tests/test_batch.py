@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 from helpers import model_variant
 
 from twin.errors import ParameterError
 from twin.sim.batch import run_batch
+from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig, prepare, run
 
 VARIATIONS = [
@@ -18,8 +21,8 @@ VARIATIONS = [
 ]
 
 
-def _alone(config: RunConfig) -> dict:
-    return run(prepare(config))[1]
+def _alone(config: RunConfig) -> RunReport:
+    return run(prepare(config))
 
 
 @pytest.mark.parametrize(("controller", "scenario"), [("asmcu", "paper-sim"), ("asmcig", "paper-experiment"),
@@ -28,11 +31,11 @@ def test_a_batched_variant_gives_the_metrics_of_its_single_run_bitwise(controlle
     variations = [v for v in VARIATIONS if controller != "cascade" or not any(k.startswith("gain.") for k, _ in v)]
     configs = [RunConfig(controller=controller, scenario=scenario, duration_s=0.3, variation=v) for v in variations]
     batched = run_batch(configs, nthread=2)
-    for config, (result, report) in zip(configs, batched):
-        assert result.status == "ok"
+    for config, report in zip(configs, batched):
+        assert report.ok
         assert report == _alone(config)     # every metric, exactly
     # and the variants do differ from each other
-    assert len({r["axes"]["x1"]["mean_abs_error_m"] for _, r in batched}) == len(configs)
+    assert len({r.axes["x1"].mean_abs_error_m for r in batched}) == len(configs)
 
 
 def test_batches_of_a_few_variants_each_still_match_the_single_runs():
@@ -40,7 +43,7 @@ def test_batches_of_a_few_variants_each_still_match_the_single_runs():
     configs = [RunConfig(controller="asmcu", scenario="paper-experiment", duration_s=0.2,
                          variation=(("mass", m),)) for m in (0.9, 1.0, 1.1)]
     batched = run_batch(configs, nthread=1, batch_size=2)
-    assert [r for _, r in batched] == [_alone(c) for c in configs]
+    assert batched == [_alone(c) for c in configs]
 
 
 def test_a_diverging_variant_stops_alone_with_the_single_runs_status():
@@ -48,10 +51,8 @@ def test_a_diverging_variant_stops_alone_with_the_single_runs_status():
                for v in ((("gain.lambda", 1.0),), (("gain.lambda", 1000.0),), (("gain.lambda", 2.0),))]
     batched = run_batch(configs)
     single = [run(prepare(c)) for c in configs]
-    assert [r.status for r, _ in batched] == ["ok", "diverged", "ok"]
-    for (rb, mb), (rs, ms) in zip(batched, single):
-        assert (rb.status, rb.steps, rb.message) == (rs.status, rs.steps, rs.message)
-        assert mb == ms
+    assert [r.status for r in batched] == ["ok", "diverged", "ok"]
+    assert batched == single        # status, periods, message and every metric
 
 
 def test_a_mass_factor_is_the_plant_of_the_mjcf_with_that_mass(tmp_path):
@@ -67,7 +68,8 @@ def test_a_mass_factor_is_the_plant_of_the_mjcf_with_that_mass(tmp_path):
     by_factor = _alone(RunConfig(duration_s=0.3, variation=(("mass", 1.25),)))
     by_file = _alone(RunConfig(duration_s=0.3, model=edited))
     for axis in ("x1", "x2"):
-        assert by_factor["axes"][axis] == pytest.approx(by_file["axes"][axis], rel=1e-12)
+        assert dataclasses.asdict(by_factor.axes[axis]) == pytest.approx(dataclasses.asdict(by_file.axes[axis]),
+                                                                        rel=1e-12)
 
 
 def test_a_batch_only_varies_the_variation():
@@ -81,8 +83,8 @@ def test_a_variant_that_mujoco_warns_about_stops_as_its_single_run_does(tmp_path
     from helpers import set_attributes
     model = model_variant(tmp_path, set_attributes("key", "home", qvel="0 1e200 0 0"))
     configs = [RunConfig(model=model, duration_s=0.1, variation=v) for v in ((), (("disturbance_N", 10.0),))]
-    for (result, _), config in zip(run_batch(configs, nthread=2), configs):
-        alone, _ = run(prepare(config))
+    for result, config in zip(run_batch(configs, nthread=2), configs):
+        alone = run(prepare(config))
         assert result.status == alone.status == "diverged"
-        assert (result.steps, result.message) == (alone.steps, alone.message.split(" (")[0])
-        assert "MuJoCo warning mjWARN_BADQVEL" in result.message and result.steps == 0
+        assert (result.periods, result.message) == (alone.periods, alone.message.split(" (")[0])
+        assert "MuJoCo warning mjWARN_BADQVEL" in result.message and result.periods == 0

@@ -102,9 +102,9 @@ def test_batched_constant_variations_equal_single_runs():
     configs = [RunConfig(controller="asmcu", scenario="paper-experiment", duration_s=0.3,
                          variation=(("const.eps", f), ("const.varpi", 1 / f))) for f in (0.5, 3.0)]
     batched = run_batch(configs)
-    for config, (result, report) in zip(configs, batched):
-        assert result.status == "ok"
-        assert report == run(prepare(config))[1]
+    for config, report in zip(configs, batched):
+        assert report.ok
+        assert report == run(prepare(config))
 
 
 def test_ctrl_c_stops_the_search_and_its_workers(tmp_path):

@@ -59,8 +59,9 @@ def test_closed_loop_on_the_nominal_trajectory():
     """The baseline tracks the nominal trajectory to a few um with d = 30 N and settles after it."""
     setup = prepare(RunConfig(controller="cascade", duration_s=3.5))
     mem = MemorySink()
-    result, report = run(setup, [mem])
-    assert result.status == "ok" and result.steps == 17500
+    result = run(setup, [mem])
+    report = result.to_json()
+    assert result.status == "ok" and result.periods == 17500
     for axis, m in report["axes"].items():
         assert m["max_abs_error_m"] < 5e-6
         assert m["mean_abs_error_m"] < 0.5e-6

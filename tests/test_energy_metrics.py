@@ -16,7 +16,7 @@ from twin.sim.simulation import RunConfig, prepare, run
 @pytest.fixture(scope="module")
 def ideal_run():
     mem = MemorySink()
-    _, report = run(prepare(RunConfig(controller="asmcu")), [mem])
+    report = run(prepare(RunConfig(controller="asmcu")), [mem]).to_json()
     return report, mem
 
 
@@ -40,7 +40,7 @@ def test_energy_metrics_equal_the_integrals_of_the_recorded_signals(ideal_run):
 
 def test_without_disturbance_the_current_is_what_the_motion_needs():
     """With d = 0 and close tracking, the applied current is eq. (29)'s, so eqs. (28) and (31) agree."""
-    _, report = run(prepare(RunConfig(controller="cascade", disturbance_N=(0.0, 0.0))))
+    report = run(prepare(RunConfig(controller="cascade", disturbance_N=(0.0, 0.0)))).to_json()
     for axis in ("x1", "x2"):
         m = report["axes"][axis]
         assert m["energy_electrical_J"] == pytest.approx(m["energy_motion_J"], rel=0.02)

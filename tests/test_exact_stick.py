@@ -64,7 +64,7 @@ def test_twin_agrees_with_exact_stick_slip_in_paper_sim(controller):
     solution: max |e| within 10 %, mean |e| within 20 % or 0.015 um, per axis, over the whole run."""
     setup = prepare(RunConfig(controller=controller, scenario="paper-sim"))
     memory = MemorySink()
-    result, _ = run(setup, [memory])
+    result = run(setup, [memory])
     assert result.status == "ok"
     exact = tracking_errors(build_controller(setup), setup.plant.params, [setup.params.plant[a].Kmu for a in AXES],
                             setup.trajectory, setup.duration_s, setup.disturbance_N, CONTROL_PERIOD_S)

@@ -57,12 +57,13 @@ def test_the_applied_current_is_the_files(tmp_path):
     setup = prepare(RunConfig(controller=OPEN_LOOP, excitation=path))
     assert setup.duration_s == 0.02 and setup.disturbance_N == (0.0, 0.0) and setup.trajectory.name == "home"
     sink = MemorySink()
-    result, report = run(setup, [sink])
-    assert result.status == "ok" and result.steps == 100
+    result = run(setup, [sink])
+    report = result.to_json()
+    assert result.status == "ok" and result.periods == 100
     assert report["controller"] == "open-loop" and report["excitation"]["sha256"] == setup.excitation.sha256
     rows = np.loadtxt(path, delimiter=",", skiprows=1)
-    expected = _zoh_by_hand(rows[:, 0].tolist(), rows[:, 1:].tolist(), result.steps)
-    np.testing.assert_array_equal(setup.excitation.per_period(result.steps, CONTROL_PERIOD_S), expected)
+    expected = _zoh_by_hand(rows[:, 0].tolist(), rows[:, 1:].tolist(), result.periods)
+    np.testing.assert_array_equal(setup.excitation.per_period(result.periods, CONTROL_PERIOD_S), expected)
     assert expected[3].tolist() == [0.5, -0.3] and expected[2].tolist() == [-0.2, 0.35]   # the row just before 3 T
     for k, axis in enumerate(("x1", "x2")):
         np.testing.assert_allclose(sink[f"{axis}/current_A"], expected[:, k], rtol=1e-15, atol=0.0)
@@ -77,8 +78,8 @@ def test_open_loop_physics_break_away(tmp_path):
     equality's pm of compliance). A held row past the end of the file keeps acting."""
     path = _write(tmp_path, "t,i1,i2\n0,1.0,0.2\n0.05,1.0,0.2\n")
     sink = MemorySink()
-    result, _ = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path, duration_s=0.1)), [sink])
-    assert result.status == "ok" and result.steps == 500
+    result = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path, duration_s=0.1)), [sink])
+    assert result.status == "ok" and result.periods == 500
     x1 = sink["x1/table/pos_m"]
     assert np.all(np.diff(x1[1:]) > 0)
     assert np.abs(sink["x2/meas/pos_m"]).max() < 1e-18 and np.abs(sink["x2/table/pos_m"]).max() < 1e-10
@@ -195,7 +196,8 @@ def test_the_open_loop_axis_holds_and_resets():
 def test_an_open_loop_move_beyond_the_following_error_bound_runs_on(tmp_path):
     """An open loop's error is a displacement: a 70 mm move is not a lost loop (closed loops stop at 10 mm)."""
     path = _write(tmp_path, "t,i1,i2\n0,1.5,0\n0.4,1.5,0\n")
-    result, report = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path)))
+    result = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path)))
+    report = result.to_json()
     assert result.status == "ok", result.message
     assert report["axes"]["x1"]["max_abs_error_m"] > 0.05
 
@@ -204,7 +206,7 @@ def test_the_end_stops_hold_the_carriages(tmp_path):
     """Full current into the end of travel: the carriages stop at their joint ranges (within 0.2 mm)."""
     path = _write(tmp_path, "t,i1,i2\n0,9.99,9.99\n1.5,9.99,9.99\n")
     sink = MemorySink()
-    result, _ = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path)), [sink])
+    result = run(prepare(RunConfig(controller=OPEN_LOOP, excitation=path)), [sink])
     assert result.status == "ok"
     for axis, stop in (("x1", 0.2), ("x2", 0.15)):
         assert stop < np.abs(sink[f"{axis}/table/pos_m"]).max() < stop + 2e-4

@@ -20,7 +20,7 @@ from twin.sim.simulation import RunConfig, build_controller, prepare, run
 def _rows(config: RunConfig, controller=None) -> tuple[str, np.ndarray]:
     memory = MemorySink()
     setup = prepare(config)
-    result, _ = run(setup, [memory], controller(setup) if controller else None)
+    result = run(setup, [memory], controller(setup) if controller else None)
     return result.status, memory.table()
 
 
@@ -47,7 +47,7 @@ def test_batched_rows_are_the_single_runs_rows_bitwise():
                for v in ((), (("mass", 1.2),), (("friction", 0.8), ("gain.k", 1.5)))]
     memories = [MemorySink() for _ in configs]
     batched = run_batch(configs, nthread=2, sinks=lambda i: [memories[i]])
-    for config, memory, (result, _) in zip(configs, memories, batched):
+    for config, memory, result in zip(configs, memories, batched):
         status, alone = _rows(config)
         assert result.status == status == "ok"
         np.testing.assert_array_equal(memory.table(), alone)

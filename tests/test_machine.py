@@ -95,7 +95,8 @@ def test_every_controller_and_scenario_closes_the_loop_on_the_machine(controller
     """Every controller runs every scenario on the machine model and keeps tracking (ASMCIG's lambda = 2000
     chatters on x1 in the experiment, to 5 um: docs/model.md); the table's true error (after the compliance)
     differs from the encoder's."""
-    result, report = run(prepare(RunConfig(controller=controller, scenario=scenario, model=MACHINE, duration_s=1.0)))
+    result = run(prepare(RunConfig(controller=controller, scenario=scenario, model=MACHINE, duration_s=1.0)))
+    report = result.to_json()
     assert result.status == "ok", result.message
     for axis in report["axes"].values():
         assert axis["max_abs_error_m"] < 1e-5
@@ -112,9 +113,9 @@ def test_friction_factor_scales_lugre_and_batches_match_single_runs():
     for p, nominal in zip(setup.plant.params, FeedDrive(MACHINE).params):
         assert p.L == pytest.approx(1.2 * nominal.L, rel=1e-12)
     np.testing.assert_allclose(setup.plant.model.tendon_stiffness, 0.5 * FeedDrive(MACHINE).model.tendon_stiffness)
-    _, single = run(setup)
-    ((result, batched),) = run_batch([config])
-    assert result.status == "ok"
+    single = run(setup)
+    (batched,) = run_batch([config])
+    assert batched.ok
     assert batched == single
 
 
@@ -128,7 +129,7 @@ def test_describe_lists_the_machine_elements():
 
 @pytest.mark.parametrize("trajectory", ["high-speed", "circle"])
 def test_machine_runs_the_other_trajectories(trajectory):
-    result, _ = run(prepare(RunConfig(controller="asmcu", model=MACHINE, trajectory=trajectory, duration_s=1.0)))
+    result = run(prepare(RunConfig(controller="asmcu", model=MACHINE, trajectory=trajectory, duration_s=1.0)))
     assert result.status == "ok", result.message
 
 

@@ -11,7 +11,8 @@ from twin.sim.simulation import RunConfig, prepare, run
 
 def _run(**config):
     mem = MemorySink()
-    result, report = run(prepare(RunConfig(**config)), [mem])
+    result = run(prepare(RunConfig(**config)), [mem])
+    report = result.to_json()
     assert result.status == "ok", result.message
     return report, mem
 

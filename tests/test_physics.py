@@ -35,7 +35,7 @@ def test_screw_coupling_slips_less_than_1_nm_at_200_mm_s():
     """|x - p/(2 pi) theta| stays below 1 nm over the 200 mm/s trajectory in closed loop."""
     setup = prepare(RunConfig(controller="cascade", trajectory="high-speed"))
     mem = MemorySink()
-    result, _ = run(setup, [mem])
+    result = run(setup, [mem])
     assert result.status == "ok"
     for axis in AXES:
         assert np.abs(mem[f"{axis}/ref/vel_m_s"]).max() == pytest.approx(0.2, rel=1e-3)

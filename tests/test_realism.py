@@ -110,7 +110,8 @@ def experiment():
     out = {}
     for name in ("asmc", "asmcig", "asmcu"):
         mem = MemorySink()
-        result, report = run(prepare(RunConfig(controller=name, scenario="paper-experiment")), [mem])
+        result = run(prepare(RunConfig(controller=name, scenario="paper-experiment")), [mem])
+        report = result.to_json()
         assert result.status == "ok"
         out[name] = (report, mem)
     return out

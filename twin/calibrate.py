@@ -57,6 +57,7 @@ from twin.reference.scenarios import SCENARIOS
 from twin.sim.batch import run_batch
 from twin.sim.parallel import worker_pool
 from twin.sim.params import load_params
+from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
 
 TARGETS_DIR = Path(__file__).resolve().parent / "targets"
@@ -147,12 +148,11 @@ def load_targets(path: str | Path) -> Targets:
     return Targets(path, controller, scenario, seeds, metrics, ranges, duration)
 
 
-def _run_seed(configs: list[RunConfig]) -> list[tuple[str, dict]]:
+def _run_seed(configs: list[RunConfig]) -> list[RunReport]:
     """One seed's runs (a worker's task): a batch of the variants, or the single run of one."""
     if len(configs) == 1:
-        result, report = run(prepare(configs[0]))
-        return [(result.status, report)]
-    return [(result.status, report) for result, report in run_batch(configs, nthread=1)]
+        return [run(prepare(configs[0]))]
+    return run_batch(configs, nthread=1)
 
 
 class Objective:
@@ -184,9 +184,9 @@ class Objective:
         values = []
         for k, point in enumerate(points):
             reports = [runs[seed][k] for seed in range(t.seeds)]
-            failed = next((status for status, _ in reports if status != "ok"), None)
+            failed = next((report.status for report in reports if not report.ok), None)
             metrics = None if failed else {
-                f"{axis}.{metric}": float(np.mean([report["axes"][axis][metric] for _, report in reports]))
+                f"{axis}.{metric}": float(np.mean([report.metric(metric, axis) for report in reports]))
                 for axis, metric in t.metrics}
             J = math.inf if metrics is None else sum(
                 math.log(metrics[f"{axis}.{metric}"] / target) ** 2 for (axis, metric), target in t.metrics.items())

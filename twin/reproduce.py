@@ -122,11 +122,12 @@ def circle_metrics(sink: MemorySink, trajectory_name: str = "circle") -> tuple[d
 
 
 def run_job(job: Job) -> tuple[dict, dict[str, np.ndarray]]:
-    """Run ``job`` (in a worker process): its metrics report and its decimated series."""
+    """Run ``job`` (in a worker process): its metrics JSON and its decimated series."""
     sink = MemorySink()
-    result, report = run(prepare(job.config), [sink])
-    if result.status != "ok":
-        raise SimulationError(f"{' '.join(map(str, job.key))}: {result.message}")
+    outcome = run(prepare(job.config), [sink])
+    if not outcome.ok:
+        raise SimulationError(f"{' '.join(map(str, job.key))}: {outcome.message}")
+    report = outcome.to_json()          # the paper's tables read the metrics JSON, as a user's would
     series: dict[str, np.ndarray] = {}
     if job.config.trajectory == "circle":
         report["contour"], series = circle_metrics(sink)

@@ -37,6 +37,7 @@ from twin.errors import TwinError
 from twin.record.options import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, RecordingOptions
 from twin.record.render import DEFAULT_FRAME_HZ
 from twin.record.writer import open_recorders
+from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig, Setup, build_controller, prepare, run
 
 
@@ -102,22 +103,23 @@ def _integrator(setup: Setup) -> str:
     return mujoco.mjtIntegrator(setup.plant.model.opt.integrator).name[6:].lower()
 
 
-def summary(report: dict) -> str:
+def summary(report: RunReport) -> str:
     """Per-axis table of the metrics, errors in um."""
-    gains = f"gains {report['preset']}, " if report["controller"] in PAPER_CONTROLLERS else ""
-    head = (f"{report['controller']} in {report['scenario']} on '{report['trajectory']}', "
-            f"{report['simulated_s']:.3f} s simulated, d = {', '.join(f'{d:g}' for d in report['disturbance_N'])} N, "
-            f"{gains}profile {report['profile']}, status {report['status']}")
+    d = report.description
+    gains = f"gains {d['preset']}, " if d["controller"] in PAPER_CONTROLLERS else ""
+    head = (f"{d['controller']} in {d['scenario']} on '{d['trajectory']}', "
+            f"{report.simulated_s:.3f} s simulated, d = {', '.join(f'{f:g}' for f in d['disturbance_N'])} N, "
+            f"{gains}profile {d['profile']}, status {report.status}")
     cols = (("max|e| um", "max_abs_error_m", 1e6), ("mean|e| um", "mean_abs_error_m", 1e6),
             ("rms(e) um", "rms_error_m", 1e6), ("table max um", "table_max_abs_error_m", 1e6),
             ("table mean um", "table_mean_abs_error_m", 1e6), ("std(u) N", "input_std_N", 1.0),
             ("max|i| A", "max_abs_current_A", 1.0), ("E elec J", "energy_electrical_J", 1.0),
             ("E eq31 J", "energy_motion_J", 1.0))
     lines = [head, "axis" + "".join(f"{c[0]:>15}" for c in cols)]
-    for axis, m in report["axes"].items():
-        lines.append(f"{axis:<4}" + "".join(f"{_cell(m[key], scale):>15}" for _, key, scale in cols))
-    lines.append(f"total energy: electrical {report['energy_electrical_J']:.3f} J (without regeneration "
-                 f"{report['energy_no_regen_J']:.3f} J), motion eq. (31) {report['energy_motion_J']:.3f} J")
+    for axis in report.axes:
+        lines.append(f"{axis:<4}" + "".join(f"{_cell(report.metric(key, axis), scale):>15}" for _, key, scale in cols))
+    lines.append(f"total energy: electrical {report.energy_J('electrical'):.3f} J (without regeneration "
+                 f"{report.energy_J('no_regen'):.3f} J), motion eq. (31) {report.energy_J('motion'):.3f} J")
     return "\n".join(lines)
 
 
@@ -178,14 +180,14 @@ def main(argv: list[str] | None = None) -> int:
                 raise TwinError(f"cannot start the recorders: {' '.join(str(exc).split())}") from None
             if recorders.viewer_url:
                 print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
-            result, report = run(setup, recorders.sinks, controller, recorders.block_steps)
+            report = run(setup, recorders.sinks, controller, recorders.block_steps)
             recorders.close()
             output_errors = list(recorders.errors)
         else:
-            result, report = run(setup, (), controller)
+            report = run(setup, (), controller)
         if args.metrics_json is not None:
             try:
-                write_json_atomic(args.metrics_json, report)
+                write_json_atomic(args.metrics_json, report.to_json())
             except OSError as exc:      # checked before the run, so the run (and its recordings) stand: exit 1
                 output_errors.append(f"{args.metrics_json}: cannot write metrics ({exc.strerror or exc})")
     except TwinError as exc:
@@ -199,11 +201,11 @@ def main(argv: list[str] | None = None) -> int:
     print(summary(report))
     for error in output_errors:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
-    if result.status == "interrupted":
-        print(f"{parser.prog}: {result.message}", file=sys.stderr)
-        return EXIT_SIGNAL[result.signal or "SIGINT"]
-    if result.status != "ok":
-        print(f"{parser.prog}: error: {result.message}", file=sys.stderr)
+    if report.status == "interrupted":
+        print(f"{parser.prog}: {report.message}", file=sys.stderr)
+        return EXIT_SIGNAL[report.signal or "SIGINT"]
+    if not report.ok:
+        print(f"{parser.prog}: error: {report.message}", file=sys.stderr)
         return EXIT_RUN_FAILED
     if output_errors:
         return EXIT_RUN_FAILED

@@ -43,6 +43,7 @@ from twin.errors import ParameterError, TwinError
 from twin.plant.factors import check_values, gain_names, variation_names
 from twin.plant.feed_drive import AXES
 from twin.sim.batch import run_batch
+from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig
 
 AXIS_METRICS = ("max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
@@ -147,20 +148,20 @@ def csv_text(names: list[str], rows: list[tuple[str, int, tuple, dict]]) -> str:
     writer.writerow(["controller", "variant", *names, "status", "simulated_s", *TOTAL_METRICS,
                      *(f"{axis}_{m}" for axis in AXES for m in AXIS_METRICS), "message"])
     for controller, index, variant, report in rows:
-        writer.writerow([controller, index, *(repr(v) for _, v in variant), report["status"],
-                         repr(report["simulated_s"]), *(repr(report[m]) for m in TOTAL_METRICS),
-                         *(repr(report["axes"][axis][m]) for axis in AXES for m in AXIS_METRICS),
-                         report["message"]])
+        writer.writerow([controller, index, *(repr(v) for _, v in variant), report.status,
+                         repr(report.simulated_s), *(repr(report.metric(m)) for m in TOTAL_METRICS),
+                         *(repr(report.metric(m, axis)) for axis in AXES for m in AXIS_METRICS),
+                         report.message])
     return out.getvalue()
 
 
-def metric_value(report: dict, metric: str) -> float:
+def metric_value(report: RunReport, metric: str) -> float:
     """The plotted metric of a report: the larger of the axes for a per-axis one; NaN if not ok."""
-    if report["status"] != "ok":
+    if not report.ok:
         return math.nan
     if metric in TOTAL_METRICS:
-        return report[metric]
-    return max(report["axes"][axis][metric] for axis in AXES)
+        return report.metric(metric)
+    return max(report.metric(metric, axis) for axis in AXES)
 
 
 def _display(metric: str) -> tuple[str, float]:
@@ -260,8 +261,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"sweep: {n * len(chosen) + done}/{total} runs ({time.perf_counter() - started:.1f} s)",
                       file=sys.stderr, flush=True)
             runs = run_batch(configs, args.threads, args.batch_size, progress=progress)
-            results[controller] = [(v, report) for v, (_, report) in zip(chosen, runs)]
-            stopped = [r for r, _ in runs if r.status == "interrupted"]
+            results[controller] = list(zip(chosen, runs))
+            stopped = [r for r in runs if r.status == "interrupted"]
             if stopped:
                 interrupted = stopped[0]
                 break

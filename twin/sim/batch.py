@@ -18,10 +18,11 @@ from collections.abc import Callable, Sequence
 
 from twin.errors import ParameterError, TwinError
 from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
-from twin.sim.loop import RunResult, run_variants
+from twin.sim.loop import run_variants
 from twin.sim.metrics import MetricsSink
+from twin.sim.result import RunReport, report_of
 from twin.sim.rows import Sink
-from twin.sim.simulation import RunConfig, Setup, build_controller, describe_run, prepare, report_of, vary
+from twin.sim.simulation import RunConfig, Setup, build_controller, describe_run, prepare, vary
 
 
 def _shared(configs: Sequence[RunConfig]) -> RunConfig:
@@ -35,7 +36,7 @@ def _shared(configs: Sequence[RunConfig]) -> RunConfig:
 
 def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 256, block_steps: int = 5000,
               progress: Callable[[int], None] | None = None,
-              sinks: Callable[[int], Sequence[Sink]] | None = None) -> list[tuple[RunResult, dict]]:
+              sinks: Callable[[int], Sequence[Sink]] | None = None) -> list[RunReport]:
     """Simulate the variants ``configs`` together; return each one's result and metrics report.
 
     Every variant is checked before anything runs; they are then prepared and simulated
@@ -52,7 +53,7 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
             by default a variant's rows only go to its metrics.
 
     Returns:
-        (RunResult, report) per config, in order, as twin.sim.simulation.run returns them; after an
+        The RunReport of each config, in order, as twin.sim.simulation.run returns it; after an
         interrupt (SIGINT, SIGTERM) the variants not yet started are left out.
     """
     if not configs:
@@ -61,7 +62,7 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
     base = prepare(config)
     for index, c in enumerate(configs):     # all checked first, then let go: memory is one chunk's
         _checked_variant(base, c.variation, index)
-    out: list[tuple[RunResult, dict]] = []
+    out: list[RunReport] = []
     for start in range(0, len(configs), batch_size):
         chunk = [vary(base, c.variation) for c in configs[start:start + batch_size]]
         extra = [list(sinks(start + i)) if sinks else [] for i in range(len(chunk))]
@@ -69,7 +70,7 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
         out += results
         if progress is not None:
             progress(len(out))
-        if any(r.status == "interrupted" for r, _ in results):
+        if any(r.status == "interrupted" for r in results):
             break
     return out
 
@@ -84,7 +85,7 @@ def _checked_variant(base: Setup, variation: Sequence[tuple[str, float]], index:
 
 
 def _run_chunk(base: Setup, setups: Sequence[Setup], nthread: int, block_steps: int,
-               extra_sinks: Sequence[list[Sink]]) -> list[tuple[RunResult, dict]]:
+               extra_sinks: Sequence[list[Sink]]) -> list[RunReport]:
     # Variants that do not change the model share the base plant: each gets its own state.
     plants, seen = [], set()
     for s in setups:
@@ -96,4 +97,4 @@ def _run_chunk(base: Setup, setups: Sequence[Setup], nthread: int, block_steps: 
                            base.duration_s, [s.disturbance_N for s in setups],
                            [[m, *extra] for m, extra in zip(metrics, extra_sinks)], infos,
                            CONTROL_PERIOD_S, block_steps, threads=nthread)
-    return [(r, report_of(info, r, m)) for info, r, m in zip(infos, results, metrics)]
+    return [report_of(info, r, m) for info, r, m in zip(infos, results, metrics)]

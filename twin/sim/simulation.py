@@ -35,11 +35,12 @@ from twin.plant.sensors import Encoder
 from twin.reference.excitation import Excitation, load_excitation
 from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
 from twin.reference.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
-from twin.sim.loop import CONTROL_PERIOD_S, RunResult, run_closed_loop
+from twin.sim.loop import CONTROL_PERIOD_S, run_closed_loop
 from twin.sim.metrics import MetricsSink
 from twin.sim.parallel import map_processes
 from twin.sim.params import load_params
-from twin.sim.rows import Sink
+from twin.sim.result import RunReport, report_of
+from twin.sim.rows import MemorySink, Sink
 
 MAX_DURATION_S = 1e6
 """Longest simulated run [s] (11.6 days at 5 kHz: beyond it a run is a typo, not a soak)."""
@@ -243,34 +244,33 @@ def build_controller(setup: Setup) -> Controller:
 
 
 def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None = None,
-        block_steps: int = 5000) -> tuple[RunResult, dict]:
-    """Simulate ``setup``; return how it ended and the metrics dict (the metrics JSON).
+        block_steps: int = 5000, keep_series: bool = False) -> RunReport:
+    """Simulate ``setup``; return how it ended and what it measured (``.to_json()``: the metrics JSON).
 
     Args:
         setup: the prepared run.
         sinks: recorders that receive the rows (the metrics are always accumulated).
         controller: the controller to use (default: built from the setup).
         block_steps: rows per block handed to the sinks.
+        keep_series: keep every recorded column in the report (``series``: name -> array over the run).
     """
     controller = controller or build_controller(setup)
     info = describe_run(setup)
     metrics = MetricsSink(AXES, {p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)
+    memory = MemorySink() if keep_series else None
     result = run_closed_loop(setup.plant, controller, setup.drive, setup.sensor, setup.trajectory,
-                             setup.duration_s, setup.disturbance_N, [metrics, *sinks], info,
-                             block_steps=block_steps)
-    return result, report_of(info, result, metrics)
+                             setup.duration_s, setup.disturbance_N, [metrics, *sinks, *([memory] if memory else [])],
+                             info, block_steps=block_steps)
+    report = report_of(info, result, metrics)
+    if memory is None:
+        return report
+    return dataclasses.replace(report, series={name: memory[name] for name in memory.columns})
 
 
-def report_of(info: dict, result: RunResult, metrics: MetricsSink) -> dict:
-    """The metrics JSON of a run: its description, how it ended and its metrics."""
-    return {**info, "status": result.status, "message": result.message,
-            "simulated_s": result.steps * CONTROL_PERIOD_S, **metrics.energy_totals(), "axes": metrics.result()}
-
-
-def _report(config: RunConfig) -> dict:
-    result, report = run(prepare(config))
-    if result.status != "ok":
-        raise SimulationError(f"{config.controller}: {result.message}")
+def _report(config: RunConfig) -> RunReport:
+    report = run(prepare(config))
+    if not report.ok:
+        raise SimulationError(f"{config.controller}: {report.message}")
     return report
 
 
@@ -283,7 +283,7 @@ def compile_ahead(configs: Sequence[RunConfig]) -> None:
         run(prepare(dataclasses.replace(config, duration_s=CONTROL_PERIOD_S, variation=())))
 
 
-def run_many(configs: Sequence[RunConfig], processes: int | None = None) -> list[dict]:
+def run_many(configs: Sequence[RunConfig], processes: int | None = None) -> list[RunReport]:
     """Run independent configurations on all cores (one process each); reports in input order."""
     processes = processes or os.cpu_count() or 1
     if processes > 1 and len(configs) > 1:

@@ -461,7 +461,7 @@ class FeedDrive:
                 travel_m=(float(travel[0]), float(travel[1]))))
         return tuple(params)
 
-    # -- read-outs (Python floats: they are called every control period) --------------------
+    # -- read-outs, per axis (for Python code; the compiled period reads the state in place) ---
 
     def encoder_positions(self) -> list[float]:
         """Rotary-encoder positions: rotor angle * p/(2*pi) [m], per axis."""

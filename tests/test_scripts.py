@@ -76,11 +76,23 @@ def test_a_diverged_reproduction_run_exits_1_not_2(tmp_path, monkeypatch, capsys
     """A run of the reproduction that diverges is a failed run (exit 1, one line), as the README's table says."""
     from twin import reproduce
     from twin.errors import SimulationError
+    from twin.paper import jobs
 
     def diverge(job):
         raise SimulationError(f"{' '.join(map(str, job.key))}: simulation diverged at t = 0.1000 s")
-    monkeypatch.setattr(reproduce, "run_job", diverge)
+    monkeypatch.setattr(jobs, "run_job", diverge)
     assert reproduce.main(["--duration", "0.01", "--seeds", "1", "--processes", "1", "--no-progress",
                            "--out", str(tmp_path / "out")]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "diverged" in err and not (tmp_path / "out" / "results.md").exists()
+
+
+def test_every_template_field_of_the_report_is_filled(tmp_path):
+    """The report's templates name only fields the analysis fills (the reduced run renders results.md and
+    its parts; the part for missing calibration files is rendered here)."""
+    import re
+
+    from twin.paper.report import TEMPLATES, render
+    assert render("calibrated_missing", {}).startswith("## Calibrated on ASMC")
+    names = {m for f in TEMPLATES.glob("*.md") for m in re.findall(r"\$\{(\w+)\}", f.read_text())}
+    assert names and all(re.fullmatch(r"[a-z][a-z0-9_]*", n) for n in names)

@@ -70,6 +70,16 @@ def test_bench_script(tmp_path):
     for needle in ("| asmcu |", "| cascade |", "Targets (issue 13)", "run_batch, 4 variants", "Memory of a 0.2 s run",
                    '"peak_rss_MB"', "python -m twin.sweep --vary mass=0.8:1.2:2", "ratio before"):
         assert needle in text
+    # the numbers the text states are the ones measured (the JSON at its end)
+    import json
+    result = json.loads(text.split("```json", 1)[1].split("```", 1)[0])
+    single = result["single"]
+    for c, ratio in single["ratio"].items():
+        assert ratio == pytest.approx(single["closed_loop_s"][c] / single["bare_s"][c], rel=1e-12)
+        assert f"| {c} | {single['bare_s'][c] / single['periods'] * 1e6:.2f} |" in text
+    assert 0.0 < max(single["period_without_physics_us"].values()) < 50.0
+    worst = max(single["ratio"], key=single["ratio"].get)
+    assert f"at most {single['ratio'][worst]:.3f} ({worst})" in text
 
 
 def test_a_diverged_reproduction_run_exits_1_not_2(tmp_path, monkeypatch, capsys):

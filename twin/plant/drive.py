@@ -9,7 +9,7 @@ import numpy as np
 
 from control.jit import clip, jit
 from twin.plant import period
-from twin.plant.feed_drive import FeedDrive
+from twin.plant.feed_drive import CONTROL_PERIOD_S, FeedDrive
 from twin.plant.noise import SeededNoise
 from twin.plant.profiles import DriveProfile
 
@@ -38,7 +38,7 @@ class Drive:
     """
 
     def __init__(self, force_constants_N_per_A: Sequence[float], current_limits_A: Sequence[float],
-                 profile: DriveProfile | None = None, period_s: float = 2e-4,
+                 profile: DriveProfile | None = None, period_s: float = CONTROL_PERIOD_S,
                  rng: np.random.Generator | None = None):
         self.force_constants_N_per_A = tuple(force_constants_N_per_A)
         self.current_limits_A = tuple(current_limits_A)

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from twin.plant.feed_drive import CONTROL_PERIOD_S
 from twin.sim.energy import ElectricalAxis, electrical_power_W, motion_power_W
 from twin.sim.rows import Sink
 
@@ -77,7 +78,7 @@ class MetricsSink(Sink):
     """
 
     def __init__(self, axes: Sequence[str], electrical: dict[str, ElectricalAxis] | None = None,
-                 period_s: float = 2e-4):
+                 period_s: float = CONTROL_PERIOD_S):
         self.axes = tuple(axes)
         self.electrical = electrical
         self.period_s = period_s

@@ -30,7 +30,7 @@ from foxglove.channels import CompressedImageChannel
 from foxglove.messages import CompressedImage, Timestamp
 from google.protobuf import descriptor_pb2
 
-from twin.sim.energy import ElectricalAxis, electrical_power_W
+from twin.record.derived import DerivedSignals
 from twin.sim.rows import Sink
 
 PACKAGE = "feed_drive"
@@ -160,15 +160,14 @@ class McapSink(Sink):
 
     Args:
         path: the MCAP file (overwritten).
-        electrical: axis name -> the plant's parameters (twin.plant.feed_drive.AxisParams), for the cumulative energy.
-        period_s: control period [s].
+        derived: the run's derived signals (cumulative energy, contour error), shared with its other recorders.
         params_text: the parameter file's text, stored as metadata.
     """
 
-    def __init__(self, path: str | Path, electrical: dict[str, ElectricalAxis], period_s: float, params_text: str = ""):
+    def __init__(self, path: str | Path, derived: DerivedSignals, params_text: str = ""):
         self.path = Path(path)
-        self.electrical, self.period_s, self.params_text = electrical, period_s, params_text
-        self.axes = tuple(electrical)
+        self.derived, self.params_text = derived, params_text
+        self.axes = derived.axes
         self._writer = None
 
     def open(self, columns: Sequence[str], info: dict) -> None:
@@ -196,29 +195,27 @@ class McapSink(Sink):
         self._writer.write_metadata("run", {k: v if isinstance(v, str) else json.dumps(v) for k, v in info.items()})
         if self.params_text:
             self._writer.write_metadata("params", {"toml": self.params_text})
-        self._energy = dict.fromkeys(self.axes, 0.0)
+        self.derived.reset()    # a new run (the recorders of one run share it: each opens before any write)
 
     def write(self, block: np.ndarray) -> None:
         index, n = self.index, len(block)
         times = block[:, index["time_s"]]
         log_ns = np.rint(times * 1e9).astype(np.int64).tolist()
+        derived = self.derived.of(block, index)
         for axis in self.axes:
             col = {name: block[:, index[f"{axis}/{name}"]] for name in AXIS_COLUMNS}
             values = {path: col[name] for name, path in AXIS_COLUMNS.items()}
             values["error.error_um"] = col["error_m"] * 1e6
             values["error.table_error_um"] = col["table_error_m"] * 1e6
             values.update({f"internals.{s}": block[:, index[f"{axis}/ctrl/{s}"]] for s in self._internals})
-            power = electrical_power_W(self.electrical[axis], col["current_A"], col["table/vel_m_s"])
-            energy = self._energy[axis] + np.cumsum(power) * self.period_s
-            self._energy[axis] = float(energy[-1])
-            values.update({"time_s": times, "energy_J": energy})
+            values.update({"time_s": times, "energy_J": derived.energy_J[axis]})
             self._log(self._axis_channels[axis], self._layouts["AxisSample"].encode(values, n), log_ns)
         first, second = self.axes[:2]
         tool = {"time_s": times, "tool_x_m": block[:, index[f"{first}/table/pos_m"]],
                 "tool_y_m": block[:, index[f"{second}/table/pos_m"]],
                 "reference_x_m": block[:, index[f"{first}/ref/pos_m"]],
                 "reference_y_m": block[:, index[f"{second}/ref/pos_m"]],
-                "contour_error_um": self.contour_error_m(block) * 1e6}
+                "contour_error_um": derived.contour_error_m * 1e6}
         self._log(self._tool_channel, self._layouts["ToolPath"].encode(tool, n), log_ns)
 
     @staticmethod

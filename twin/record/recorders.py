@@ -12,6 +12,7 @@ import urllib.parse
 import numpy as np
 import rerun as rr
 
+from twin.record.derived import DerivedSignals
 from twin.record.mcap_sink import McapSink
 from twin.record.options import RecordingOptions
 from twin.record.render import FrameSink
@@ -64,13 +65,13 @@ class Recorders:
         self.errors: list[str] = []
         """What failed while recording (a live recorder raises instead)."""
         self.rec: rr.RecordingStream | None = None
-        electrical = {p.name: p for p in setup.plant.params}
+        derived = DerivedSignals({p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)   # once per block
         consumers: list[Sink] = []
         if options.rerun:
-            self.rec = self._rerun_stream(options, default_blueprint(tuple(electrical), controller_signals))
-            consumers.append(RerunSink(self.rec, setup.plant.model, setup.trajectory, electrical, CONTROL_PERIOD_S))
+            self.rec = self._rerun_stream(options, default_blueprint(derived.axes, controller_signals))
+            consumers.append(RerunSink(self.rec, setup.plant.model, setup.trajectory, derived))
         if options.mcap:
-            consumers.append(McapSink(options.mcap, electrical, CONTROL_PERIOD_S, params_text))
+            consumers.append(McapSink(options.mcap, derived, params_text))
         self.frames = FrameSink(setup.plant.path, consumers, options.frame_hz) if consumers and options.render else None
         # The frame sink goes first: closing it delivers the last frames before the files are finished.
         self.sinks: list[Sink] = [*([self.frames] if self.frames else []), *consumers,

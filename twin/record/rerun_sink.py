@@ -26,9 +26,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from twin.record.derived import DerivedSignals
 from twin.record.scene import Kinematics, moving_bodies, visual_geoms
 from twin.reference.trajectory import Trajectory
-from twin.sim.energy import ElectricalAxis, electrical_power_W
 from twin.sim.rows import Sink
 
 APPLICATION_ID = "feed_drive_twin"
@@ -124,15 +124,14 @@ class RerunSink(Sink):
         rec: the recording stream.
         model: the compiled model (for the 3D twin).
         trajectory: the reference (for the static X-Y reference path).
-        electrical: axis name -> the plant's parameters (twin.plant.feed_drive.AxisParams), for the cumulative energy.
-        period_s: control period [s].
+        derived: the run's derived signals (cumulative energy, contour error), shared with its other recorders.
     """
 
     def __init__(self, rec: rr.RecordingStream, model: mujoco.MjModel, trajectory: Trajectory,
-                 electrical: dict[str, ElectricalAxis], period_s: float):
+                 derived: DerivedSignals):
         self.rec, self.model, self.trajectory = rec, model, trajectory
-        self.electrical, self.period_s = electrical, period_s
-        self.axes = tuple(electrical)
+        self.derived = derived
+        self.axes = derived.axes
         self._kinematics = Kinematics(model, moving_bodies(model), tool_site="tool")
 
     def open(self, columns: Sequence[str], info: dict) -> None:
@@ -149,7 +148,7 @@ class RerunSink(Sink):
         rec.log("xy/reference_path", rr.LineStrips2D([ref[:2].T * 1e3], colors=[[120, 120, 120]], radii=[0.15]),
                 static=True)
         _log_geometry(rec, self.model)
-        self._energy = dict.fromkeys(self.axes, 0.0)
+        self.derived.reset()    # a new run (the recorders of one run share it: each opens before any write)
 
     def _column(self, block: np.ndarray, name: str) -> np.ndarray:
         return block[:, self.index[name]]
@@ -159,21 +158,16 @@ class RerunSink(Sink):
         times = _time(col(block, "time_s"))
         for name in self.columns[1:]:
             rec.send_columns(name, indexes=times, columns=rr.Scalars.columns(scalars=col(block, name)))
-        total = np.zeros(len(block))
+        derived = self.derived.of(block, self.index)
         for axis in self.axes:
             for name in ("error", "table_error"):
                 rec.send_columns(f"{axis}/{name}_um", indexes=times,
                                  columns=rr.Scalars.columns(scalars=col(block, f"{axis}/{name}_m") * 1e6))
-            power = electrical_power_W(self.electrical[axis], col(block, f"{axis}/current_A"),
-                                       col(block, f"{axis}/table/vel_m_s"))
-            energy = self._energy[axis] + np.cumsum(power) * self.period_s
-            self._energy[axis] = float(energy[-1])
-            total += energy
             rec.send_columns(f"energy/{axis}_J", indexes=times,
-                             columns=rr.Scalars.columns(scalars=energy))
-        rec.send_columns("energy/total_J", indexes=times, columns=rr.Scalars.columns(scalars=total))
+                             columns=rr.Scalars.columns(scalars=derived.energy_J[axis]))
+        rec.send_columns("energy/total_J", indexes=times, columns=rr.Scalars.columns(scalars=derived.total_energy_J))
         rec.send_columns("xy/contour_error_um", indexes=times,
-                         columns=rr.Scalars.columns(scalars=self.contour_error_m(block) * 1e6))
+                         columns=rr.Scalars.columns(scalars=derived.contour_error_m * 1e6))
 
     def write_snapshots(self, times_s: np.ndarray, qpos: np.ndarray) -> None:
         rec = self.rec

@@ -13,9 +13,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twin.plant.feed_drive import AXES
-from twin.reference.contour import first_order_contour_error_m
-
 AXIS_COLUMNS = (
     "ref/pos_m", "ref/vel_m_s", "ref/acc_m_s2",   # reference x_r and its derivatives
     "meas/pos_m", "meas/vel_m_s",                # what the controller sees (encoder)
@@ -45,13 +42,6 @@ class Sink(ABC):
         """Called once before the first block with the column names and the run's description."""
         self.columns = tuple(columns)
         self.index = {name: i for i, name in enumerate(self.columns)}
-
-    def contour_error_m(self, block: np.ndarray) -> np.ndarray:
-        """The first two axes' first-order contour error of each row of ``block`` [m]
-        (twin.reference.contour.first_order_contour_error_m of the true tracking error)."""
-        error = np.stack([block[:, self.index[f"{a}/table_error_m"]] for a in AXES[:2]], axis=1)
-        velocity = np.stack([block[:, self.index[f"{a}/ref/vel_m_s"]] for a in AXES[:2]], axis=1)
-        return first_order_contour_error_m(error, velocity)
 
     @abstractmethod
     def write(self, block: np.ndarray) -> None:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 from helpers import cli, script
 
+from twin.plant.feed_drive import AXES
+
 pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
 
 
@@ -14,6 +16,12 @@ def test_paper_sim_script(tmp_path):
     text = out.read_text()
     for needle in ("| asmcu |", "| asmc |", "| cascade |", "ASMCU/ASMC paper", "| literal | 1 |", "(2.50)"):
         assert needle in text
+    # its Table 4 row is the twin's run of the same conditions, to the printed digit
+    from twin.sim.simulation import RunConfig, prepare, run
+    asmcu = run(prepare(RunConfig(controller="asmcu", duration_s=0.3)))
+    cells = [f"{getattr(asmcu.axes[a], m) * 1e6:.3f}" for m in ("max_abs_error_m", "mean_abs_error_m") for a in AXES]
+    row = next(line for line in text.splitlines() if line.startswith("| asmcu | "))
+    assert [c.split()[0] for c in row.split("|")[2:6]] == cells
 
 
 def test_model_report_script(tmp_path):
@@ -21,6 +29,14 @@ def test_model_report_script(tmp_path):
     script("model_report.py", "--out", str(out))
     text = out.read_text()
     assert "## Table 1 by identification" in text and "| x2 | Je [N s^2/m] |" in text
+    # each identified value is the model's own Table 1 value within 0.5 %, and its printed difference is right
+    from helpers import PARAMS
+    for axis in AXES:
+        row = next(line for line in text.splitlines() if line.startswith(f"| {axis} | Je [N s^2/m] |"))
+        identified, table1, difference = (c.strip() for c in row.split("|")[3:6])
+        assert float(table1) == PARAMS.plant[axis].Je
+        assert float(identified) == pytest.approx(PARAMS.plant[axis].Je, rel=5e-3)
+        assert float(difference.rstrip(" %")) == pytest.approx((float(identified) / float(table1) - 1) * 100, abs=2e-3)
 
 
 def test_paper_experiment_script(tmp_path):

@@ -137,6 +137,26 @@ def test_interrupted_run_leaves_complete_readable_recordings(tmp_path):
         assert {m.name: m.metadata for m in reader.iter_metadata()}["status"]["status"] == "interrupted"
 
 
+LOOPBACK_HEX = {"0100007F", "00000000000000000000000001000000"}
+"""127.0.0.1 and ::1 as /proc/net/tcp and tcp6 write them."""
+
+
+def _listening_addresses(port: int) -> set[str]:
+    """The local addresses (hex, as the kernel lists them) of the TCP sockets listening on ``port``."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            local, state = line.split()[1], line.split()[3]
+            address, hex_port = local.split(":")
+            if state == "0A" and int(hex_port, 16) == port:
+                found.add(address)
+    return found
+
+
 def test_serve_prints_the_viewer_url_serves_it_and_stops_on_ctrl_c():
     """--serve: the URL is printed, the web viewer answers over HTTP, the run streams, and Ctrl-C
     ends the serving with status 0."""
@@ -154,6 +174,9 @@ def test_serve_prints_the_viewer_url_serves_it_and_stops_on_ctrl_c():
         assert url is not None and url.startswith("http://127.0.0.1:9187/?url=")
         with urllib.request.urlopen("http://127.0.0.1:9187/", timeout=10) as response:
             assert response.status == 200 and b"rerun" in response.read().lower()
+        for port in (9987, 9187):      # both the gRPC server and the web viewer: this machine only
+            addresses = _listening_addresses(port)
+            assert addresses and addresses <= LOOPBACK_HEX, (port, addresses)
     finally:
         proc.send_signal(signal.SIGINT)
         try:
@@ -206,3 +229,9 @@ def _processes_with(text: str) -> list[int]:
             except OSError:
                 pass
     return found
+
+
+def test_a_bind_address_that_is_not_one_is_a_usage_error():
+    proc = run_cli("--serve", "--bind", "everywhere", "--duration", "0.1")
+    assert proc.returncode == 2 and "not an IP address: 'everywhere'" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

@@ -8,6 +8,8 @@ Every user error ends with one line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
+import errno
+import ipaddress
 import math
 import os
 import socket
@@ -34,7 +36,7 @@ from twin.cli import (
     write_json_atomic,
 )
 from twin.errors import TwinError
-from twin.record.options import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, RecordingOptions
+from twin.record.options import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, LOOPBACK, RecordingOptions
 from twin.record.render import DEFAULT_FRAME_HZ
 from twin.record.writer import open_recorders
 from twin.sim.result import RunReport
@@ -56,8 +58,12 @@ def build_parser() -> argparse.ArgumentParser:
     rec = p.add_argument_group("recording and viewing (docs/observability.md)")
     rec.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="save a Rerun recording")
     rec.add_argument("--serve", action="store_true",
-                     help="host a Rerun gRPC server and web viewer on 127.0.0.1, print the URL, stream the run "
-                          "and keep serving until Ctrl-C")
+                     help="host a Rerun gRPC server and web viewer on 127.0.0.1 (see --bind), print the URL, "
+                          "stream the run and keep serving until Ctrl-C")
+    rec.add_argument("--bind", type=ip_address, default=LOOPBACK, metavar="ADDRESS",
+                     help="the address --serve listens on (default: %(default)s, this machine only); 0.0.0.0 "
+                          "serves the viewer and the run's data to anyone who can reach this machine, unencrypted "
+                          "and without a password")
     rec.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
                      help="stream to a running Rerun viewer (default URL: Rerun's, rerun+http://127.0.0.1:9876/proxy)")
     rec.add_argument("--spawn", action="store_true", help="start a native Rerun viewer and stream to it")
@@ -131,14 +137,28 @@ def _cell(value: float | None, scale: float) -> str:
     return text if len(text) <= 13 else f"{value * scale:.6g}"
 
 
-def check_port_free(port: int, option: str) -> None:
-    """Refuse a port another program already listens on (raises TwinError)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # a socket in TIME_WAIT is free
-        try:
-            probe.bind(("127.0.0.1", port))
-        except OSError as exc:
-            raise TwinError(f"port {port} is not free ({exc.strerror or exc}); choose another with {option}") from None
+def ip_address(text: str) -> str:
+    """An argparse type: an IPv4 or IPv6 address (``--bind``)."""
+    try:
+        return str(ipaddress.ip_address(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an IP address: {text!r} (127.0.0.1 is this machine only)") from None
+
+
+def check_port_free(port: int, option: str, bind: str = LOOPBACK) -> None:
+    """Refuse a port another program already listens on, on ``bind`` or on the loopback of either IP
+    version (raises TwinError)."""
+    for family, host in {(socket.AF_INET, "127.0.0.1"), (socket.AF_INET6, "::1"),
+                         (socket.AF_INET6 if ":" in bind else socket.AF_INET, bind)}:
+        with socket.socket(family, socket.SOCK_STREAM) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # a socket in TIME_WAIT is free
+            try:
+                probe.bind((host, port))
+            except OSError as exc:
+                if family == socket.AF_INET6 and host == "::1" and exc.errno == errno.EADDRNOTAVAIL:
+                    continue       # no IPv6 loopback here: nothing can listen on it
+                raise TwinError(f"port {port} is not free on {host} ({exc.strerror or exc}); choose another "
+                                f"with {option}") from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -155,7 +175,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--describe runs nothing to record; drop the recording options")
     options = RecordingOptions(rrd=args.rrd, mcap=args.mcap, serve=args.serve, connect=args.connect,
                                spawn=args.spawn, realtime=args.realtime, render=not args.no_render,
-                               frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port)
+                               frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port,
+                               bind=args.bind)
     restore_signals = command_signals()
     try:
         check_distinct_outputs({"--metrics-json": args.metrics_json, "--rrd": args.rrd, "--mcap": args.mcap},
@@ -164,8 +185,8 @@ def main(argv: list[str] | None = None) -> int:
             if path is not None:
                 check_output_path(path)
         if options.serve:
-            check_port_free(options.grpc_port, "--grpc-port")
-            check_port_free(options.web_port, "--web-port")
+            check_port_free(options.grpc_port, "--grpc-port", options.bind)
+            check_port_free(options.web_port, "--web-port", options.bind)
         setup = prepare(config)
         if args.describe:
             print(describe(setup))

@@ -9,6 +9,8 @@ from twin.record.render import DEFAULT_FRAME_HZ
 
 DEFAULT_GRPC_PORT = 9876
 DEFAULT_WEB_PORT = 9090
+LOOPBACK = "127.0.0.1"
+"""Where ``--serve`` listens by default: this machine only."""
 
 
 @dataclass(frozen=True)
@@ -18,13 +20,14 @@ class RecordingOptions:
     Attributes:
         rrd: Rerun recording file, or None.
         mcap: MCAP file, or None.
-        serve: host a Rerun gRPC server and web viewer (on 127.0.0.1).
+        serve: host a Rerun gRPC server and web viewer, both on ``bind``.
         connect: URL of a running Rerun viewer to stream to ("" for Rerun's default), or None.
         spawn: start a native Rerun viewer and stream to it.
         realtime: pace the simulation to wall-clock time.
         render: render camera frames for the recordings.
         frame_hz: frames per simulated second.
         grpc_port, web_port: ports of ``serve``.
+        bind: the address ``serve`` listens on: loopback unless a user asks for a LAN viewer.
     """
 
     rrd: Path | None = None
@@ -37,6 +40,7 @@ class RecordingOptions:
     frame_hz: float = DEFAULT_FRAME_HZ
     grpc_port: int = DEFAULT_GRPC_PORT
     web_port: int = DEFAULT_WEB_PORT
+    bind: str = LOOPBACK
 
     @property
     def rerun(self) -> bool:

@@ -5,9 +5,15 @@ Importing this module imports Rerun and the Foxglove SDK; a run without recordin
 
 from __future__ import annotations
 
+import atexit
+import ctypes
+import signal
 import socket
+import subprocess
+import sys
 import time
 import urllib.parse
+from pathlib import Path
 
 import numpy as np
 import rerun as rr
@@ -84,7 +90,7 @@ class Recorders:
             options.rrd.parent.mkdir(parents=True, exist_ok=True)
             sinks.append(rr.FileSink(str(options.rrd)))
         if options.serve:
-            server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=options.grpc_port)
+            server = rr.GrpcServerSink(bind_ip=options.bind, port=options.grpc_port)
             sinks.append(server)
         if options.spawn:
             rr.spawn(port=options.grpc_port, connect=False, recording=rec)
@@ -95,8 +101,9 @@ class Recorders:
             sinks.append(rr.GrpcSink(url))
         rec.set_sinks(*sinks, default_blueprint=blueprint)
         if options.serve:
-            rr.serve_web_viewer(web_port=options.web_port, open_browser=False, connect_to=server.uri)
-            self.viewer_url = f"http://127.0.0.1:{options.web_port}/?url={urllib.parse.quote(server.uri, safe='')}"
+            self._web_viewer = _serve_web_viewer(options.bind, options.web_port, server.uri)
+            self.viewer_url = (f"http://{_url_host(options.bind)}:{options.web_port}/"
+                               f"?url={urllib.parse.quote(server.uri, safe='')}")
         return rec
 
     @property
@@ -108,3 +115,65 @@ class Recorders:
         """Flush and let go of the Rerun stream (the files are finished by the sinks)."""
         if self.rec is not None:
             self.rec.flush(timeout_sec=10.0)
+
+
+WEB_VIEWER_START_S = 20.0
+"""Longest wait for the web viewer to answer [s]."""
+
+
+def _serve_web_viewer(bind: str, port: int, grpc_uri: str) -> subprocess.Popen:
+    """Rerun's web viewer of the run's gRPC server, on ``bind`` only: the bundled CLI
+    (``rerun --serve-web --bind``; the SDK's ``serve_web_viewer`` listens on every interface). It runs
+    until this process ends, and dies with it (Linux: the parent-death signal)."""
+    command = [_rerun_executable(), "--serve-web", "--bind", bind, "--web-viewer-port", str(port), grpc_uri]
+    viewer = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              preexec_fn=_die_with_parent if sys.platform == "linux" else None)
+    atexit.register(_stop, viewer)
+    deadline = time.monotonic() + WEB_VIEWER_START_S
+    while time.monotonic() < deadline:
+        if viewer.poll() is not None:
+            reason = " ".join(viewer.stderr.read().decode(errors="replace").split()[-30:])
+            raise RuntimeError(f"the web viewer did not start ({reason or f'exit {viewer.returncode}'})")
+        try:
+            with socket.create_connection((_url_host(bind, connect=True), port), timeout=0.5):
+                return viewer
+        except OSError:
+            time.sleep(0.1)
+    _stop(viewer)
+    raise RuntimeError(f"the web viewer did not answer on port {port} within {WEB_VIEWER_START_S:g} s")
+
+
+def _rerun_executable() -> str:
+    """The rerun-sdk's own viewer binary (``python -m rerun`` would run it as a grandchild, which
+    neither the parent-death signal nor a terminate would reach)."""
+    import rerun_cli  # the binary's package, installed with rerun-sdk
+
+    here = Path(rerun_cli.__file__).parent
+    for name in ("rerun", "rerun.exe", "Rerun.app/Contents/MacOS/Rerun"):
+        if (here / name).is_file():
+            return str(here / name)
+    raise RuntimeError(f"the Rerun viewer binary is not in {here}")
+
+
+def _url_host(bind: str, connect: bool = False) -> str:
+    """The host to reach an address bound to ``bind`` (any-address binds are reached on loopback)."""
+    if bind in ("0.0.0.0", "::", ""):
+        return "127.0.0.1" if connect else socket.gethostname()
+    return f"[{bind}]" if ":" in bind and not connect else bind
+
+
+_PRCTL = ctypes.CDLL(None).prctl if sys.platform == "linux" else None
+"""libc's prctl, looked up here: the child calls it between fork and exec, where it must not load anything."""
+
+
+def _die_with_parent() -> None:
+    _PRCTL(1, int(signal.SIGTERM))     # PR_SET_PDEATHSIG: no viewer outlives its run
+
+
+def _stop(viewer: subprocess.Popen) -> None:
+    if viewer.poll() is None:
+        viewer.terminate()
+        try:
+            viewer.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            viewer.kill()

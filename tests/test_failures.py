@@ -326,3 +326,18 @@ def test_a_mujoco_warning_is_one_line_and_never_a_log_file(tmp_path):
     assert "unstable at t = 0.0000 s" in proc.stderr        # the very period whose physics warned
     assert "WARNING" not in proc.stdout + proc.stderr
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+@pytest.mark.slow
+def test_a_chattering_loop_is_saturated_not_ok(tmp_path):
+    """ASMCIG (lambda 2000) on the machine model in the experiment chatters with its current at the drive's
+    limit a third of the time, never 0.5 s in a row: status saturated, exit 1, one line, metrics written."""
+    out = tmp_path / "m.json"
+    proc = run_cli("--controller", "asmcig", "--scenario", "paper-experiment", "--model",
+                   str(REPO / "models" / "feed_drive_xy_machine.xml"), "--duration", "1.0", "--no-render",
+                   "--metrics-json", str(out))
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "at the drive's limit in" in proc.stderr
+    metrics = json.loads(out.read_text())
+    assert metrics["status"] == "saturated" and metrics["axes"]["x1"]["saturated_fraction"] > 0.05
+    assert metrics["axes"]["x1"]["force_shortfall_rms_N"] > 100.0

@@ -92,12 +92,15 @@ def test_machine_breaks_away_above_static_friction(machine):
 
 @pytest.mark.parametrize(("controller", "scenario"), [(c, s) for c in CONTROLLERS for s in SCENARIOS])
 def test_every_controller_and_scenario_closes_the_loop_on_the_machine(controller, scenario):
-    """Every controller runs every scenario on the machine model and keeps tracking (ASMCIG's lambda = 2000
-    chatters on x1 in the experiment, to 5 um: docs/model.md); the table's true error (after the compliance)
-    differs from the encoder's."""
+    """Every controller runs every scenario on the machine model and keeps tracking; the table's true error
+    (after the compliance) differs from the encoder's. ASMCIG's lambda = 2000 chatters on x1 in the
+    experiment, to 5 um, with the current at the drive's limit in about a third of the periods: that run
+    is reported ``saturated`` (docs/model.md), not ok."""
     result = run(prepare(RunConfig(controller=controller, scenario=scenario, model=MACHINE, duration_s=1.0)))
     report = result.to_json()
-    assert result.status == "ok", result.message
+    chatters = (controller, scenario) == ("asmcig", "paper-experiment")
+    assert result.status == ("saturated" if chatters else "ok"), result.message
+    assert (result.axes["x1"].saturated_fraction > 0.2) == chatters
     for axis in report["axes"].values():
         assert axis["max_abs_error_m"] < 1e-5
         assert axis["table_max_abs_error_m"] != axis["max_abs_error_m"]

@@ -222,6 +222,10 @@ def main(argv: list[str] | None = None) -> int:
     print(summary(report))
     for error in output_errors:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
+    for k, (axis, m) in enumerate(report.axes.items()):
+        if report.ok and m.saturated_fraction > 0.0:
+            print(f"{parser.prog}: warning: the current of axis {k + 1} ({axis}) was at the drive's limit in "
+                  f"{m.saturated_fraction * 100:.2f} % of the periods", file=sys.stderr)
     if report.status == "interrupted":
         print(f"{parser.prog}: {report.message}", file=sys.stderr)
         return EXIT_SIGNAL[report.signal or "SIGINT"]

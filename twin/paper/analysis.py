@@ -36,6 +36,7 @@ from twin.paper.numbers import (
 from twin.plant.feed_drive import AXES
 from twin.plant.model_files import VARIANTS, variant_path
 from twin.reference.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S
+from twin.sim.result import SATURATED_FRACTION_LIMIT
 
 PAPER_CLAIMS = {
     "mean": ("abstract, conclusion", "the average tracking error could be reduced by 33.33 %", -0.3333),
@@ -87,6 +88,9 @@ class Results:
             trials={c: [out["cal-table5", c, s][0] for s in range(seeds)] for c in EXPERIMENT_CONTROLLERS},
             fast={c: out["cal-fig17", c] for c in FIG17_CONTROLLERS}) if ("cal-table4", "asmc") in out else None)
         """Tables 4, 5 and Fig. 17 with the constants calibrated on ASMC (twin.calibrate), or None."""
+        self.saturated = [" ".join(map(str, key)) for key, (report, _) in out.items()
+                          if report["status"] == "saturated"]
+        """The runs whose current was at the drive's limit too often (twin.sim.result.SATURATED_FRACTION_LIMIT)."""
         self.machine_sim = {c: out["machine4", c][0] for c in SIM_CONTROLLERS}
         self.machine_trials = {c: [out["machine5", c, s][0] for s in range(seeds)] for c in EXPERIMENT_CONTROLLERS}
 
@@ -259,6 +263,12 @@ def results_fields(
     return {
         "provenance_command": provenance(command),
         "computer": format(_machine(), ""),
+        "saturated_note": (
+            f"\n\nRuns with the status `saturated` (the current at the drive's limit in more than "
+            f"{SATURATED_FRACTION_LIMIT * 100:g} % of the periods: a loop that lost its authority; their numbers "
+            f"are reported, not trusted): {', '.join(f'`{k}`' for k in r.saturated)}."
+            if r.saturated else ""
+        ),
         "wall": format(wall_s, ".0f"),
         "len_build_jobs_none_seeds": format(len(build_jobs(None, seeds)), ""),
         "claims_table": "\n".join(claims_table(r)),

@@ -26,7 +26,8 @@ import numpy as np
 class ElectricalAxis(Protocol):
     """What the energy model needs of an axis (twin.plant.feed_drive.AxisParams has it): the lumped
     mechanics Je [N s^2/m], Be [N s/m], L [N], the force constant Kmu [N/A], the back-EMF
-    coefficient KE [V s/m], the impedance Z [ohm] and the power factor Pf."""
+    coefficient KE [V s/m], the impedance Z [ohm] and the power factor Pf; the metrics also read the
+    drive's current limit [A]."""
 
     Je: float
     Be: float
@@ -35,6 +36,7 @@ class ElectricalAxis(Protocol):
     KE: float
     Z: float
     Pf: float
+    current_limit_A: float
 
 
 def eq31_coefficients(p: ElectricalAxis) -> tuple[float, float, float, float, float, float]:

@@ -89,6 +89,8 @@ class MetricsSink(Sink):
                        for name in ("error_m", "table_error_m", "force_cmd_N", "current_A")}
         self._cols = {key: self.index[f"{key[0]}/{key[1]}"] for key in self._stats}
         self._energy = {(axis, kind): 0.0 for axis in self.axes for kind in ("motion", "electrical", "no_regen")}
+        self._saturated = dict.fromkeys(self.axes, 0)
+        self._shortfall_sq = dict.fromkeys(self.axes, 0.0)
 
     def write(self, block: np.ndarray) -> None:
         t = block[:, self.index["time_s"]]
@@ -104,6 +106,10 @@ class MetricsSink(Sink):
             self._energy[axis, "no_regen"] += float(np.maximum(power, 0.0).sum()) * self.period_s
             ref_vel, ref_acc = (block[:, self.index[f"{axis}/ref/{c}"]] for c in ("vel_m_s", "acc_m_s2"))
             self._energy[axis, "motion"] += float(motion_power_W(p, ref_vel, ref_acc).sum()) * self.period_s
+            current = block[:, self.index[f"{axis}/current_A"]]
+            self._saturated[axis] += int(np.count_nonzero(np.abs(current) >= p.current_limit_A * (1.0 - 1e-9)))
+            shortfall = block[:, self.index[f"{axis}/force_cmd_N"]] - p.Kmu * current
+            self._shortfall_sq[axis] += float((shortfall * shortfall).sum())
 
     @property
     def samples(self) -> int:
@@ -126,6 +132,9 @@ class MetricsSink(Sink):
             if self.electrical is not None:
                 out[axis].update({f"energy_{kind}_J": self._energy[axis, kind]
                                   for kind in ("motion", "electrical", "no_regen")})
+                n = self.samples
+                out[axis]["saturated_fraction"] = self._saturated[axis] / n if n else math.nan
+                out[axis]["force_shortfall_rms_N"] = math.sqrt(self._shortfall_sq[axis] / n) if n else math.nan
         return out
 
     def energy_totals(self) -> dict[str, float]:

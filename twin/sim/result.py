@@ -38,9 +38,18 @@ class AxisMetrics:
     """Eqs. (27)-(30), signed (regeneration counted)."""
     energy_no_regen_J: float
     """The same with the braking power discarded."""
+    saturated_fraction: float
+    """Fraction of the periods whose current was at the drive's limit."""
+    force_shortfall_rms_N: float
+    """RMS of the force commanded minus the force the motor gave (Kmu of the model times the current):
+    what saturation (and a Kmu the controller has wrong) withheld."""
 
 
 ENERGY_KINDS = ("motion", "electrical", "no_regen")
+SATURATED_FRACTION_LIMIT = 0.05
+"""A run whose current was at the drive's limit in more than 5 % of its periods on an axis is not a
+controlled run (a loop chattering between +-limit, or one asking more than the drive has): its
+status is ``saturated``, its metrics still written. Below that, the CLI warns."""
 
 
 @dataclass(frozen=True)
@@ -50,7 +59,8 @@ class RunReport:
     Attributes:
         description: what ran (twin.sim.simulation.describe_run: controller, scenario, trajectory,
             duration, seed, variation, model and params with their hashes, ...).
-        status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
+        status: ``"ok"``, ``"saturated"`` (it ran to the end with the current at the drive's limit too
+            often: SATURATED_FRACTION_LIMIT), ``"diverged"`` or ``"interrupted"``.
         message: what went wrong (empty when ok).
         periods: control periods completed and recorded.
         signal: the signal that interrupted the run, if any.
@@ -100,5 +110,13 @@ class RunReport:
 def report_of(description: Mapping, result, metrics) -> RunReport:
     """The RunReport of a run described by ``description`` that ended as ``result``
     (twin.sim.loop.RunResult), from its metrics (twin.sim.metrics.MetricsSink)."""
-    return RunReport(description, result.status, result.message, result.steps, result.signal,
-                     {axis: AxisMetrics(**values) for axis, values in metrics.result().items()})
+    axes = {axis: AxisMetrics(**values) for axis, values in metrics.result().items()}
+    status, message = result.status, result.message
+    worst = max(axes, key=lambda a: axes[a].saturated_fraction)
+    if status == "ok" and axes[worst].saturated_fraction > SATURATED_FRACTION_LIMIT:
+        status = "saturated"
+        message = (f"the current of axis {list(axes).index(worst) + 1} was at the drive's limit in "
+                   f"{axes[worst].saturated_fraction * 100:.1f} % of the periods (more than "
+                   f"{SATURATED_FRACTION_LIMIT * 100:g} %): the force it asked for was not delivered "
+                   f"(RMS shortfall {axes[worst].force_shortfall_rms_N:.3g} N)")
+    return RunReport(description, status, message, result.steps, result.signal, axes)

@@ -122,3 +122,18 @@ def test_every_template_field_of_the_report_is_filled(tmp_path):
     assert render("calibrated_missing", {}).startswith("## Calibrated on ASMC")
     names = {m for f in TEMPLATES.glob("*.md") for m in re.findall(r"\$\{(\w+)\}", f.read_text())}
     assert names and all(re.fullmatch(r"[a-z][a-z0-9_]*", n) for n in names)
+
+
+def test_a_reproduction_that_fails_at_the_end_leaves_nothing_half_written(tmp_path, monkeypatch, capsys):
+    """The report is written beside its place and moved there at the end: a failure while writing it
+    leaves the output folder without a new results.md or figure, and no staging folder."""
+    from twin import reproduce
+
+    def full_disk(*args):
+        raise OSError(28, "No space left on device", "results.md")
+    monkeypatch.setattr(reproduce, "results_text", full_disk)
+    out = tmp_path / "out"
+    assert reproduce.main(["--duration", "0.01", "--seeds", "1", "--processes", "1", "--no-progress",
+                           "--out", str(out)]) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert list(out.iterdir()) == []

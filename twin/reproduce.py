@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -64,9 +65,17 @@ def _reproduce(args: argparse.Namespace, argv: list[str] | None) -> int:
             raise TwinError(f"{DEFAULT_MODEL}: the shipped model is missing")
         jobs = build_jobs(args.duration, args.seeds)
         results = Results(run_jobs(jobs, args.processes, progress=not args.no_progress), args.seeds)
-        figs = draw_figures(results, args.out / "figures")
-        text = results_text(results, figs, args.out, command, time.perf_counter() - start, args.seeds)
-        write_report(args.out / "results.md", [text])
+        # Everything is written beside the outputs first and moved into place at the end: an interrupt,
+        # a failed run or a full disk leaves the previous report whole, never half of a new one.
+        with tempfile.TemporaryDirectory(prefix=".reproduce-", dir=args.out) as staging:
+            staged = Path(staging)
+            figs = draw_figures(results, staged / "figures")
+            text = results_text(results, figs, staged, command, time.perf_counter() - start, args.seeds)
+            write_report(staged / "results.md", [text])
+            (args.out / "figures").mkdir(exist_ok=True)
+            for figure in sorted((staged / "figures").iterdir()):
+                os.replace(figure, args.out / "figures" / figure.name)
+            os.replace(staged / "results.md", args.out / "results.md")
     except OSError as exc:
         raise TwinError(f"{exc.filename or args.out}: {exc.strerror or exc}") from None
     return 0

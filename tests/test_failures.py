@@ -341,3 +341,14 @@ def test_a_chattering_loop_is_saturated_not_ok(tmp_path):
     metrics = json.loads(out.read_text())
     assert metrics["status"] == "saturated" and metrics["axes"]["x1"]["saturated_fraction"] > 0.05
     assert metrics["axes"]["x1"]["force_shortfall_rms_N"] > 100.0
+
+
+def test_a_reference_that_starts_away_from_home_is_refused(tmp_path):
+    """A CSV whose first point is 5 mm from where the axes rest would be a 5 mm error from the first period:
+    refused, one line, exit 2, nothing run."""
+    path = tmp_path / "away.csv"
+    path.write_text("t,x1,x2\n" + "".join(f"{k * 1e-3!r},{0.005 + 1e-5 * k!r},0\n" for k in range(400)))
+    out = tmp_path / "m.json"
+    proc = run_cli("--trajectory", str(path), "--duration", "0.1", "--no-render", "--metrics-json", str(out))
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert "starts away from where the axes are: x1 at 5 mm" in proc.stderr and not out.exists()

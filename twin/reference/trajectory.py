@@ -403,6 +403,21 @@ def check_within_travel(trajectory: Trajectory, travel_m: Sequence[tuple[float, 
                                   f"beyond its travel [{lo * 1e3:.1f}, {hi * 1e3:.1f}] mm")
 
 
+START_TOLERANCE_M = 1e-6
+"""How far a reference may start from where the axes rest at the start (their home) [m]."""
+
+
+def check_starts_at(trajectory: Trajectory, home_m: Sequence[float]) -> None:
+    """Raise :class:`TrajectoryError` if the reference does not start where the axes are: a machine would
+    have to jump there, and every controller here would show that jump as its first error."""
+    start = trajectory.sample(np.zeros(1))[0][:, 0]
+    far = [(axis, x, h) for axis, x, h in zip(AXES, start, home_m) if not abs(x - h) <= START_TOLERANCE_M]
+    if far:
+        where = ", ".join(f"{axis} at {x * 1e3:.4g} mm (home {h * 1e3:.4g} mm)" for axis, x, h in far)
+        raise TrajectoryError(f"{trajectory.name}: the reference starts away from where the axes are: {where}; "
+                              f"start it at home (within {START_TOLERANCE_M * 1e6:g} um), or add the move there")
+
+
 def hold(name: str, positions_m: Sequence[float], duration_s: float) -> Trajectory:
     """A reference at rest at ``positions_m`` (one per axis) for ``duration_s`` (and after)."""
     def constant(x: float) -> Curve:

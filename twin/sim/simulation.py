@@ -34,7 +34,14 @@ from twin.plant.profiles import PROFILES, Profile
 from twin.plant.sensors import Encoder
 from twin.reference.excitation import Excitation, load_excitation
 from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS, Scenario
-from twin.reference.trajectory import Trajectory, check_feasible, check_within_travel, get_trajectory, hold
+from twin.reference.trajectory import (
+    Trajectory,
+    check_feasible,
+    check_starts_at,
+    check_within_travel,
+    get_trajectory,
+    hold,
+)
 from twin.sim.loop import CONTROL_PERIOD_S, run_closed_loop
 from twin.sim.metrics import MetricsSink
 from twin.sim.parallel import map_processes
@@ -138,6 +145,7 @@ def prepare(config: RunConfig) -> Setup:
     else:
         trajectory = get_trajectory(config.trajectory or scenario.trajectory)
     check_within_travel(trajectory, [p.travel_m for p in plant.params])
+    check_starts_at(trajectory, plant.encoder_positions())
     default_duration = excitation.duration_s if excitation is not None else trajectory.duration_s
     duration = default_duration if config.duration_s is None else config.duration_s
     if not (math.isfinite(duration) and CONTROL_PERIOD_S <= duration <= MAX_DURATION_S):

@@ -136,6 +136,20 @@ def _model(tmp_path, edit):
     return str(model_variant(tmp_path, edit))
 
 
+def _carriage_mass(mass):
+    def edit(root):
+        for body in root.iter("body"):
+            if body.get("name") == "carriage1":
+                body.find("inertial").set("mass", mass)
+    return edit
+
+
+def _option(**attributes):
+    def edit(root):
+        root.find("option").attrib.update(attributes)
+    return edit
+
+
 def _rename_all(old, new):
     def edit(root):
         for el in root.iter():
@@ -165,6 +179,19 @@ BAD_INPUTS = {
     "wrong joint type": (lambda d: ["--model", _model(d, set_attributes("joint", "rotor1", type="slide"))],
                          "joint 'rotor1' must be a hinge joint"),
     "zero lead": (lambda d: ["--model", _model(d, _zero_lead)], "gives a lead of 0 m"),
+    # model edits that compile but cannot be a machine
+    "massless carriage": (lambda d: ["--model", _model(d, _carriage_mass("0"))],
+                          "body 'carriage1' has mass 0 kg"),
+    "negative damping": (lambda d: ["--model", _model(d, set_attributes("joint", "x1", damping="-1"))],
+                         "joint 'x1' has damping -1"),
+    "negative frictionloss": (lambda d: ["--model", _model(d, set_attributes("joint", "x1", frictionloss="-5"))],
+                              "joint 'x1' has frictionloss -5"),
+    "home beyond travel": (lambda d: ["--model", _model(d, set_attributes("key", "home", qpos="0 5 0 0"))],
+                           "beyond its travel"),
+    "home off the screw": (lambda d: ["--model", _model(d, set_attributes("key", "home", qpos="0 0.01 0 0"))],
+                           "the home state of axis 1 is 10 mm off its screw"),
+    "hours-long timestep": (lambda d: ["--model", _model(d, _option(timestep="1e-7"))],
+                            "2000 physics steps per control period"),
     # trajectory files
     "empty CSV": (lambda d: ["--trajectory", _csv(d, "")], "empty trajectory file"),
     "CSV with NaN": (lambda d: ["--trajectory", _csv(d, _rows(_ms(8)).replace(",0.0,", ",nan,", 1))],

@@ -19,6 +19,7 @@ import hashlib
 import math
 import threading
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import mujoco
@@ -86,6 +87,40 @@ def mujoco_warnings_captured():
         yield
     finally:
         mujoco.set_mju_user_warning(previous)
+
+
+MAX_SUBSTEPS = 100
+"""Most physics steps per control period (a 2 us timestep): beyond, a minute of simulation takes hours."""
+COUPLING_TOLERANCE_M = 1e-9
+"""How far a rigid screw's home may be off its coupling x = p/(2 pi)*theta [m]."""
+
+
+def _check_physical(model: mujoco.MjModel, axes, source: str) -> None:
+    """Refuse, by name, a model that compiles but cannot be a machine: a moving body without positive
+    mass, a negative damping or friction, a home state beyond a slide's travel or off a rigid screw."""
+    name = partial(mujoco.mj_id2name, model)
+    for body in range(1, model.nbody):
+        if model.body_mass[body] < 0.0 or (model.body_dofnum[body] > 0 and not model.body_mass[body] > 0.0):
+            raise ModelError(f"{source}: body '{name(mujoco.mjtObj.mjOBJ_BODY, body)}' has mass "
+                             f"{model.body_mass[body]:g} kg (a moving body needs a positive mass)")
+    for dof in range(model.nv):
+        joint = name(mujoco.mjtObj.mjOBJ_JOINT, int(model.dof_jntid[dof]))
+        for attribute, values in (("damping", model.dof_damping), ("frictionloss", model.dof_frictionloss)):
+            if not values[dof] >= 0.0:
+                raise ModelError(f"{source}: joint '{joint}' has {attribute} {values[dof]:g} (it must be >= 0)")
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
+    qpos = model.key_qpos[key] if key >= 0 else model.qpos0
+    for k, ix in enumerate(axes):
+        slide = int(model.dof_jntid[ix.slide_dof])
+        x = float(qpos[ix.slide_qpos])
+        lo, hi = model.jnt_range[slide]
+        if model.jnt_limited[slide] and not lo <= x <= hi:
+            raise ModelError(f"{source}: the home position of '{name(mujoco.mjtObj.mjOBJ_JOINT, slide)}' is "
+                             f"{x * 1e3:g} mm, beyond its travel [{lo * 1e3:g}, {hi * 1e3:g}] mm")
+        coupling = x - ix.lead_m / (2.0 * math.pi) * float(qpos[ix.rotor_qpos])
+        if ix.rigid and not abs(coupling) <= COUPLING_TOLERANCE_M:
+            raise ModelError(f"{source}: the home state of axis {k + 1} is {coupling * 1e3:g} mm off its screw "
+                             f"(x - p/(2 pi)*theta must be 0 for a rigid screw: set the rotor's home angle to match)")
 
 
 def physics_substeps(timestep_s: float, period_s: float = CONTROL_PERIOD_S) -> int:
@@ -322,6 +357,10 @@ class FeedDrive:
             self.substeps = physics_substeps(float(self.model.opt.timestep))
         except ValueError as exc:
             raise ModelError(f"{source}: {exc}") from None
+        if self.substeps > MAX_SUBSTEPS:
+            raise ModelError(f"{source}: timestep {self.model.opt.timestep * 1e6:g} us makes {self.substeps} physics "
+                             f"steps per control period (more than {MAX_SUBSTEPS}: a run would take hours)")
+        _check_physical(self.model, self._index, source)
         self._lump_rigid_friction()
         self.data = mujoco.MjData(self.model)
         self.params = self._derive_params()

@@ -70,3 +70,12 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, needle):
     assert len(lines) == 1 and needle in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "s.csv").exists()
+
+
+def test_the_progress_says_when_the_variants_are_checked_and_how_long_is_left(tmp_path):
+    proc = _sweep("--vary", "mass=0.9:1.1:4", "--duration", "0.05", "--batch-size", "2",
+                  "--out", str(tmp_path / "s.csv"))
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("sweep: ")]
+    assert lines[0].startswith("sweep: 0/4 runs (") and lines[-1].startswith("sweep: 4/4 runs (")
+    assert "s left)" in lines[1] and "left" not in lines[-1]

@@ -258,8 +258,9 @@ def main(argv: list[str] | None = None) -> int:
             configs = [RunConfig(controller=controller, variation=v, **condition_fields(args)) for v in chosen]
 
             def progress(done: int, n=n) -> None:
-                print(f"sweep: {n * len(chosen) + done}/{total} runs ({time.perf_counter() - started:.1f} s)",
-                      file=sys.stderr, flush=True)
+                finished, elapsed = n * len(chosen) + done, time.perf_counter() - started
+                left = f", about {elapsed / finished * (total - finished):.0f} s left" if 0 < finished < total else ""
+                print(f"sweep: {finished}/{total} runs ({elapsed:.1f} s{left})", file=sys.stderr, flush=True)
             runs = run_batch(configs, args.threads, args.batch_size, progress=progress)
             results[controller] = list(zip(chosen, runs))
             stopped = [r for r in runs if r.status == "interrupted"]

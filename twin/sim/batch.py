@@ -48,7 +48,8 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
         nthread: threads stepping the physics (0: all cores).
         batch_size: most variants simulated at once.
         block_steps: control periods per block of rows.
-        progress: called with the number of variants finished after each batch.
+        progress: called with the number of variants finished: 0 once every variant is checked, then
+            after each batch.
         sinks: more sinks for the variant of a given index (e.g. a MemorySink to keep its rows);
             by default a variant's rows only go to its metrics.
 
@@ -62,6 +63,8 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
     base = prepare(config)
     for index, c in enumerate(configs):     # all checked first, then let go: memory is one chunk's
         _checked_variant(base, c.variation, index)
+    if progress is not None:
+        progress(0)                         # every variant can run: say so before the first batch
     out: list[RunReport] = []
     for start in range(0, len(configs), batch_size):
         chunk = [vary(base, c.variation) for c in configs[start:start + batch_size]]

@@ -62,9 +62,8 @@ class Drive:
         them [A]. The loop runs the same compiled code (:func:`drive_currents`); this is for trying the
         drive by hand, with its own memory (delay, current loop) from call to call."""
         if self._probe is None:
-            cfg = period.new_config(plant, plant.substeps, self.period_s)
-            self.configure(cfg)
-            self._probe = cfg, np.zeros(1, period.variant_dtype(len(force_N), self.profile.delay_steps))
+            self._probe = period.standalone(plant, self.period_s, self.configure, len(force_N),
+                                            self.profile.delay_steps)
         cfg, variant = self._probe
         variant["force_N"] = force_N
         drive_currents(cfg[0], plant.data.qpos, plant.data.ctrl, variant[0], self.noise.rows(1)[0])

@@ -507,19 +507,11 @@ class FeedDrive:
         qpos = self.data.qpos
         return [qpos[a] * k for a, k in zip(self._rotor_qpos, self._meters_per_rad)]
 
-    def rotor_angles(self) -> list[float]:
-        """Rotor angles [rad], per axis."""
-        qpos = self.data.qpos
-        return [qpos[a] for a in self._rotor_qpos]
-
     def encoder_velocities(self) -> list[float]:
         """Rotor angular velocity * p/(2*pi) [m/s], per axis; exactly 0 below REST_VELOCITY_M_S."""
         qvel = self.data.qvel
-        return [self._at_rest_zero(qvel[a] * k) for a, k in zip(self._rotor_dof, self._meters_per_rad)]
-
-    @staticmethod
-    def _at_rest_zero(v: float) -> float:
-        return v if abs(v) >= REST_VELOCITY_M_S else 0.0
+        speeds = (qvel[a] * k for a, k in zip(self._rotor_dof, self._meters_per_rad))
+        return [v if abs(v) >= REST_VELOCITY_M_S else 0.0 for v in speeds]
 
     def table_positions(self) -> list[float]:
         """True carriage (slide joint) positions [m], per axis."""

@@ -75,6 +75,14 @@ def new_config(plant, nsub: int, period_s: float) -> np.recarray:
     return cfg
 
 
+def standalone(plant, period_s: float, configure, axes: int, delay_steps: int = 0) -> tuple[np.recarray, np.ndarray]:
+    """A configuration (filled by ``configure(cfg)``) and one variant's record, for running a compiled
+    model of the period (the encoder, the drive) by hand on ``plant``, outside the loop."""
+    cfg = new_config(plant, plant.substeps, period_s)
+    configure(cfg)
+    return cfg, np.zeros(1, variant_dtype(axes, delay_steps))
+
+
 def pointers(models_and_datas) -> np.ndarray:
     """The (variants, 5) pointer table of :data:`MODEL` ... :data:`CTRL` for (MjModel, MjData) pairs."""
     return np.array([[m._address, d._address, d.qpos.ctypes.data, d.qvel.ctypes.data, d.ctrl.ctypes.data]

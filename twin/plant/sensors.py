@@ -61,9 +61,7 @@ class Encoder:
         measures them. The loop runs the same compiled code (:func:`measure`); this is for trying
         the encoder by hand, with its own memory (previous sample, filter) from call to call."""
         if self._probe is None:
-            cfg = period.new_config(plant, plant.substeps, self.period_s)
-            self.configure(cfg)
-            self._probe = cfg, np.zeros(1, period.variant_dtype(len(self.leads_m), 0))
+            self._probe = period.standalone(plant, self.period_s, self.configure, len(self.leads_m))
         cfg, variant = self._probe
         measure(cfg[0], plant.data.qpos, plant.data.qvel, variant[0], self.noise.rows(1)[0])
         return variant["previous_m"][0].tolist(), variant["velocity_m_s"][0].tolist()

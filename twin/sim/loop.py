@@ -82,8 +82,6 @@ def stop_message(variant: np.void, period_s: float, current_limits_A: Sequence[f
     """Why a variant stopped, from the bound it broke (twin.sim.kernel's ``reason`` of ``variant``), or
     the MuJoCo warnings its simulation raised (names, and the texts MuJoCo gave, if known)."""
     t_s, axis, value = variant["ended"] * period_s, int(variant["reason_axis"]), float(variant["reason_value"])
-    if variant["reason"] == kernel.SATURATION:
-        return saturation_message(t_s, axis, current_limits_A)
     if variant["reason"] == kernel.WARNING:
         text = f" ({warning_texts[-1]})" if warning_texts else ""
         return (f"simulation unstable at t = {t_s:.4f} s: MuJoCo warning "
@@ -95,14 +93,10 @@ def stop_message(variant: np.void, period_s: float, current_limits_A: Sequence[f
                          f"(beyond +-{TRACKING_ERROR_BOUND_M * 1e3:g} mm: the loop is lost)",
         kernel.FORCE_BOUND: f"force command of axis {axis + 1} is {value:.6g} N (not a number or beyond "
                             f"{FORCE_BOUND_N:g} N)",
+        kernel.SATURATION: f"the current of axis {axis + 1} has been at the drive's limit "
+                           f"({current_limits_A[axis]:g} A) for {SATURATION_LIMIT_S:g} s",
     }[int(variant["reason"])]
     return f"simulation diverged at t = {t_s:.4f} s: {why}"
-
-
-def saturation_message(t_s: float, axis: int, current_limits_A: Sequence[float]) -> str:
-    """Why a run stops whose current of ``axis`` (0-based) has stayed at the limit."""
-    return (f"simulation diverged at t = {t_s:.4f} s: the current of axis {axis + 1} has been at the "
-            f"drive's limit ({current_limits_A[axis]:g} A) for {SATURATION_LIMIT_S:g} s")
 
 
 def run_closed_loop(plant: FeedDrive, controller: Controller, drive: Drive, sensor: Encoder,

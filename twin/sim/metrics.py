@@ -136,10 +136,3 @@ class MetricsSink(Sink):
                 out[axis]["saturated_fraction"] = self._saturated[axis] / n if n else math.nan
                 out[axis]["force_shortfall_rms_N"] = math.sqrt(self._shortfall_sq[axis] / n) if n else math.nan
         return out
-
-    def energy_totals(self) -> dict[str, float]:
-        """Sum over the axes of each energy [J] (empty without the electrical parameters)."""
-        if self.electrical is None:
-            return {}
-        return {f"energy_{kind}_J": sum(self._energy[axis, kind] for axis in self.axes)
-                for kind in ("motion", "electrical", "no_regen")}

@@ -40,6 +40,8 @@ from twin.cli import (
     write_atomic,
 )
 from twin.errors import ParameterError, TwinError
+from twin.paper.labels import FORMATS, figure_format
+from twin.paper.sweep_figure import sweep_figure
 from twin.plant.factors import check_values, gain_names, variation_names
 from twin.plant.feed_drive import AXES
 from twin.sim.batch import run_batch
@@ -103,8 +105,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="most variants simulated at once (default: %(default)s)")
     p.add_argument("--out", type=Path, default=Path("sweep.csv"), metavar="FILE.csv",
                    help="metrics per controller and variant (default: %(default)s)")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
-                   help="plot of --metric over the variations (default: the CSV's name with .png)")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="plot of --metric over the variations (default: the CSV's name with the --format suffix)")
+    p.add_argument("--format", choices=FORMATS, default=None,
+                   help="the plot's file format: png (150 dpi), svg or pdf (vector) "
+                        "(default: --plot's suffix if it is one of them, else png)")
     p.add_argument("--metric", choices=[*AXIS_METRICS, *TOTAL_METRICS], default="max_abs_error_m",
                    help="metric of the plot and the summary; per-axis ones are the larger of the axes "
                         "(default: %(default)s)")
@@ -172,56 +177,6 @@ def _display(metric: str) -> tuple[str, float]:
     return metric[: -len(unit) - 1].replace("_", " ") + f" [{unit}]", 1.0
 
 
-def plot_png(names: list[str], grid: bool, results: dict[str, list[tuple[tuple, dict]]], metric: str) -> bytes:
-    """A PNG of ``metric`` over the variations, one panel per controller: a heat map for a
-    two-factor grid, lines for one factor, a scatter of the first two factors otherwise."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    label, scale = _display(metric)
-    fig, axes = plt.subplots(1, len(results), figsize=(4.6 * len(results), 3.8), squeeze=False)
-    for ax, (controller, runs) in zip(axes[0], results.items()):
-        values = np.array([metric_value(r, metric) for _, r in runs]) * scale
-        points = np.array([[v for _, v in variant] for variant, _ in runs])
-        if len(names) == 1:
-            ax.plot(points[:, 0], values, "o-" if grid else "o")
-            ax.set_ylabel(label)
-        elif grid and len(names) == 2:
-            xs, ys = sorted(set(points[:, 0])), sorted(set(points[:, 1]))
-            image = np.full((len(ys), len(xs)), np.nan)
-            for (x, y), v in zip(points[:, :2], values):
-                image[ys.index(y), xs.index(x)] = v
-            mesh = ax.pcolormesh(_edges(xs), _edges(ys), image, shading="flat", cmap="viridis")
-            fig.colorbar(mesh, ax=ax, label=label)
-            if image.size <= 100:
-                for iy, y in enumerate(ys):
-                    for ix, x in enumerate(xs):
-                        ax.text(x, y, f"{image[iy, ix]:.3g}", ha="center", va="center", fontsize=7, color="w")
-            ax.set_ylabel(names[1])
-        else:
-            sc = ax.scatter(points[:, 0], points[:, 1], c=values, cmap="viridis", s=14)
-            fig.colorbar(sc, ax=ax, label=label)
-            ax.set_ylabel(names[1])
-        ax.set_xlabel(names[0])
-        ax.set_title(controller)
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=100)
-    plt.close(fig)
-    return buffer.getvalue()
-
-
-def _edges(centres: list[float]) -> np.ndarray:
-    """Cell edges around sorted grid values (a single value gets a cell of +-5 %)."""
-    c = np.asarray(centres, dtype=float)
-    if c.size == 1:
-        half = 0.05 * abs(c[0]) or 0.5
-        return np.array([c[0] - half, c[0] + half])
-    mid = (c[1:] + c[:-1]) / 2.0
-    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
-
-
 def summary(metric: str, results: dict[str, list[tuple[tuple, dict]]]) -> str:
     label, scale = _display(metric)
     lines = [f"{'controller':<11}{'variants':>9}{'ok':>6}  {label}: best / median / worst, worst variant"]
@@ -241,7 +196,7 @@ def summary(metric: str, results: dict[str, list[tuple[tuple, dict]]]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    plot = args.plot or args.out.with_suffix(".png")
+    plot = args.plot or args.out.with_suffix(f".{args.format or FORMATS[0]}")
     names = [name for name, _ in args.vary]
     grid = args.samples is None
     restore_signals = command_signals()
@@ -249,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     interrupted = None
     failed: list[str] = []
     try:
+        fmt = figure_format(plot, args.format)
         check_distinct_outputs({"--out": args.out, "--plot": plot}, condition_inputs(args))
         for path in (args.out, plot):
             check_output_path(path)
@@ -268,8 +224,9 @@ def main(argv: list[str] | None = None) -> int:
                 interrupted = stopped[0]
                 break
         rows = [(c, i, v, report) for c, runs in results.items() for i, (v, report) in enumerate(runs)]
+        values = {c: [(v, metric_value(r, args.metric)) for v, r in runs] for c, runs in results.items()}
         for path, content in ((args.out, lambda: csv_text(names, rows)),
-                              (plot, lambda: plot_png(names, grid, results, args.metric))):
+                              (plot, lambda: sweep_figure(names, grid, values, args.metric, fmt))):
             try:
                 write_atomic(path, content())
             except OSError as exc:      # checked before the sweep: the sweep stands, its output failed

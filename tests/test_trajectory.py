@@ -163,3 +163,19 @@ def test_infeasible_reference_is_refused(tmp_path):
     with pytest.raises(TrajectoryError, match=r"axis x1 needs \d+ N at t = .* beyond the 1248 N its drive delivers"):
         check_feasible(load_csv(path), FeedDrive().params, (30.0, 30.0))
     check_feasible(get_trajectory("high-speed"), FeedDrive().params, (30.0, 30.0))
+
+
+def test_the_sparse_least_squares_fit_is_scipys_lsq_spline():
+    # smooth_fit solves the normal equations itself (linear in the samples, where make_lsq_spline's QR
+    # is quadratic: 3 minutes for a million rows); the spline must be the same one.
+    from scipy.interpolate import make_lsq_spline
+
+    from twin.reference.trajectory import smooth_fit
+
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(1e-4, 1e-3, 3000))
+    t -= t[0]
+    y = 1e-3 * np.sin(7 * t) + 1e-7 * rng.standard_normal(t.size)
+    fit = smooth_fit(t, y)
+    reference = make_lsq_spline(t, y, fit.t, k=5)
+    np.testing.assert_allclose(fit.c, reference.c, rtol=0, atol=1e-15)

@@ -6,10 +6,13 @@ Figs. 3-4 (reference positions, velocities), 6-7 (simulated tracking errors, con
 states), 12 (adaptive gains), 13 (energy per trial), 14-15 (errors and inputs under similar
 tracking performance), 16 (Je and Be of the plant changed by +-10 %), 17 (200 mm/s), a contouring
 test the paper names as future work (a circle interpolated by both axes), and a row for every claim
-of the abstract and conclusion saying whether the twin reproduces it. Writes ``docs/results.md``
-and ``docs/figures/*.png``; every number and curve in them is measured by the run.
+of the abstract and conclusion saying whether the twin reproduces it. Writes ``results.md`` and
+``figures/*.png`` (or ``.svg``, ``.pdf``) into ``--out``, by default ``./reproduction/`` (the
+repository's own docs/results.md is written with ``--out docs``); every number and curve in them is
+measured by the run. A run with --duration or --seeds other than the defaults says at its top that
+its verdicts are not comparable to the paper's.
 
-    python -m twin.reproduce [--duration S] [--seeds N] [--processes N] [--out DIR]
+    python -m twin.reproduce [--duration S] [--seeds N] [--processes N] [--out DIR] [--format png|svg|pdf]
 
 All runs are independent and go to a pool of processes (one per core), with a progress bar. The
 runs are twin.paper.jobs, the numbers and tables twin.paper.analysis, the text twin.paper.report
@@ -29,20 +32,28 @@ from twin.cli import Parser, guarded, integer, positive
 from twin.errors import TwinError
 from twin.paper.analysis import Results
 from twin.paper.jobs import build_jobs, run_jobs
-from twin.paper.markdown import DOCS, write_report
-from twin.paper.report import draw_figures, results_text
+from twin.paper.labels import FORMATS
+from twin.paper.markdown import write_report
+from twin.paper.report import PAPER_TRIALS, draw_figures, results_text
 from twin.plant.feed_drive import DEFAULT_MODEL
+
+DEFAULT_OUT = Path("reproduction")
+"""Where the report goes by default: a folder of the working directory, never the installed package."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m twin.reproduce", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=positive("s"), default=None,
                    help="simulated seconds of every run (default: each trajectory's own; shorter for a quick check)")
-    p.add_argument("--seeds", type=integer(1), default=5, help="trials per controller in the experiment (default: 5)")
+    p.add_argument("--seeds", type=integer(1), default=PAPER_TRIALS,
+                   help="trials per controller in the experiment (default: %(default)s, the paper's)")
     p.add_argument("--processes", type=integer(1), default=os.cpu_count() or 1,
                    help="worker processes (default: one per core)")
-    p.add_argument("--out", type=Path, default=DOCS, metavar="DIR",
-                   help="where results.md and figures/ go (default: docs/)")
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
+                   help="where results.md and figures/ go (default: ./%(default)s/ in the working directory; "
+                        "the repository's docs/results.md: --out docs)")
+    p.add_argument("--format", choices=FORMATS, default=FORMATS[0],
+                   help="the figures' file format: png (150 dpi), svg or pdf (vector) (default: %(default)s)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -69,8 +80,9 @@ def _reproduce(args: argparse.Namespace, argv: list[str] | None) -> int:
         # a failed run or a full disk leaves the previous report whole, never half of a new one.
         with tempfile.TemporaryDirectory(prefix=".reproduce-", dir=args.out) as staging:
             staged = Path(staging)
-            figs = draw_figures(results, staged / "figures")
-            text = results_text(results, figs, staged, command, time.perf_counter() - start, args.seeds)
+            figs = draw_figures(results, staged / "figures", args.format)
+            text = results_text(results, figs, staged, command, time.perf_counter() - start, args.seeds,
+                                args.duration)
             write_report(staged / "results.md", [text])
             (args.out / "figures").mkdir(exist_ok=True)
             for figure in sorted((staged / "figures").iterdir()):

@@ -51,9 +51,16 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _legend(fig, count: int) -> None:
-    """One legend for the figure, below its panels (the names in words are too long to sit on a curve)."""
-    fig.legend(loc="outside lower center", fontsize="small", ncol=1 if count > 3 else count, frameon=False)
+LEGEND_CHARS_PER_IN = 14
+"""About how many characters of a small-font legend fit in an inch of the figure's width."""
+
+
+def _legend(fig) -> None:
+    """One legend for the figure, below its panels (the names in words are too long to sit on a curve),
+    in as many columns as its longest name lets fit across."""
+    names = [label for ax in fig.axes for label in ax.get_legend_handles_labels()[1]]
+    fits = int(fig.get_figwidth() * LEGEND_CHARS_PER_IN) // (max(map(len, names)) + 6)
+    fig.legend(loc="outside lower center", fontsize="small", ncol=max(1, min(len(names), fits)), frameon=False)
 
 
 def time_series(path: Path, title: str, curves: Mapping[str, Series], column: str, ylabel: str,
@@ -68,7 +75,7 @@ def time_series(path: Path, title: str, curves: Mapping[str, Series], column: st
                 ax.plot(series["time_s"], series[name] * scale, lw=0.8, label=label if n == 0 else None)
         _panel(ax, axis, ylabel)
     panels[-1].set_xlabel("time t [s]")
-    _legend(fig, len(curves))
+    _legend(fig)
     fig.suptitle(title)
     return _save(fig, path)
 
@@ -95,7 +102,7 @@ def per_trial(path: Path, title: str, panels: Sequence[tuple[str, Mapping[str, S
             ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("trial (seed + 1)")
     axes[-1, 0].xaxis.get_major_locator().set_params(integer=True)
-    _legend(fig, len(panels[0][1]))
+    _legend(fig)
     fig.suptitle(title)
     return _save(fig, path)
 
@@ -120,6 +127,6 @@ def circle(path: Path, title: str, curves: Mapping[str, Series], centre_m: tuple
     flat.set_ylabel("radial error |p − c| − R [µm]")
     flat.set_xticks(range(0, 361, 90))
     flat.grid(alpha=0.3)
-    _legend(fig, len(curves) + 1)
+    _legend(fig)
     fig.suptitle(title)
     return _save(fig, path)

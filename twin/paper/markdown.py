@@ -9,7 +9,8 @@ from pathlib import Path
 import mujoco
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
-"""Where the reports live."""
+"""The repository's docs/, where the scripts' reports live (twin.reproduce writes there only when told
+``--out docs``: an installed package has no docs/ to write into)."""
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:

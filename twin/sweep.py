@@ -13,6 +13,7 @@ an output that fails after the sweep, with exit status 1.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import io
 import itertools
@@ -39,12 +40,13 @@ from twin.cli import (
     integer,
     write_atomic,
 )
-from twin.errors import ParameterError, TwinError
+from twin.errors import ParameterError, SimulationError, TwinError
 from twin.paper.labels import FORMATS, figure_format
 from twin.paper.sweep_figure import sweep_figure
 from twin.plant.factors import check_values, gain_names, variation_names
 from twin.plant.feed_drive import AXES
-from twin.sim.batch import run_batch
+from twin.sim.batch import check_variants, run_chunk
+from twin.sim.cluster import Cluster, add_dask_option
 from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig
 
@@ -55,6 +57,12 @@ TOTAL_METRICS = ("energy_electrical_J", "energy_no_regen_J", "energy_motion_J")
 """Whole-run metrics of the CSV."""
 MAX_VARIANTS = 100_000
 """Most variants a sweep runs (beyond it a grid is a typo: 10 factors of 10 values)."""
+UP_FRONT = 64
+"""A sweep of up to this many variants is checked whole before it starts (a check copies the model,
+about 2.5 ms: 100 000 of them would delay the first progress line by minutes)."""
+CHUNKS_PER_THREAD = 4
+"""On a cluster, chunks of at most --batch-size variants, and at least this many per worker thread
+(a lost worker loses little, a slow one delays little)."""
 
 
 def variation_spec(text: str) -> tuple[str, list[float] | tuple[float, float]]:
@@ -100,9 +108,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="control laws to sweep (default: asmcu)")
     add_condition_arguments(p)
     p.add_argument("--threads", type=integer(0), default=0, metavar="N",
-                   help="threads stepping the physics (default: 0, all cores)")
+                   help="threads stepping the physics here (default: 0, all cores; a --dask worker runs one "
+                        "chunk per thread)")
     p.add_argument("--batch-size", type=integer(1), default=256, metavar="N",
                    help="most variants simulated at once (default: %(default)s)")
+    add_dask_option(p)
     p.add_argument("--out", type=Path, default=Path("sweep.csv"), metavar="FILE.csv",
                    help="metrics per controller and variant (default: %(default)s)")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE",
@@ -141,23 +151,82 @@ def variations(specs: list[tuple[str, object]], samples: int | None, seed: int) 
             else:
                 columns.append([values[i] for i in rng.integers(0, len(values), samples)])
         chosen = [tuple(zip(names, row)) for row in zip(*columns)]
-    for variant in chosen:
-        check_values(dict(variant), gain_names(SMCGains), gain_names(SMCConstants))
+    # every value a factor can take (a range's samples lie between its ends): not 100 000 variants one by one
+    for name, values in specs:
+        for value in (values if isinstance(values, list) else list(values)):
+            check_values({name: value}, gain_names(SMCGains), gain_names(SMCConstants))
     return chosen
 
 
-def csv_text(names: list[str], rows: list[tuple[str, int, tuple, dict]]) -> str:
-    """The CSV of a sweep: controller, variant, the variations, status, then the metrics (SI)."""
+def checked_up_front(chosen: list[tuple[tuple[str, float], ...]]) -> list[int]:
+    """The variants checked before any row is written: all of a sweep of up to UP_FRONT variants, else those
+    at each factor's lowest and highest value (the others are checked in their chunk, on the worker)."""
+    if len(chosen) <= UP_FRONT:
+        return list(range(len(chosen)))
+    picks = set()
+    for k in range(len(chosen[0])):
+        column = [variant[k][1] for variant in chosen]
+        picks |= {int(np.argmin(column)), int(np.argmax(column))}
+    return sorted(picks)
+
+
+def csv_header(names: list[str]) -> str:
+    """The CSV's first line: controller, variant, the variations, status, then the metrics (SI)."""
+    return _csv_lines([["controller", "variant", *names, "status", "simulated_s", *TOTAL_METRICS,
+                        *(f"{axis}_{m}" for axis in AXES for m in AXIS_METRICS), "message"]])
+
+
+def csv_rows(rows: list[tuple[str, int, tuple, RunReport]]) -> str:
+    """The CSV lines of ``(controller, variant index, variant, report)`` rows."""
+    return _csv_lines([controller, index, *(repr(v) for _, v in variant), report.status,
+                       repr(report.simulated_s), *(repr(report.metric(m)) for m in TOTAL_METRICS),
+                       *(repr(report.metric(m, axis)) for axis in AXES for m in AXIS_METRICS), report.message]
+                      for controller, index, variant, report in rows)
+
+
+def _csv_lines(rows) -> str:
     out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["controller", "variant", *names, "status", "simulated_s", *TOTAL_METRICS,
-                     *(f"{axis}_{m}" for axis in AXES for m in AXIS_METRICS), "message"])
-    for controller, index, variant, report in rows:
-        writer.writerow([controller, index, *(repr(v) for _, v in variant), report.status,
-                         repr(report.simulated_s), *(repr(report.metric(m)) for m in TOTAL_METRICS),
-                         *(repr(report.metric(m, axis)) for axis in AXES for m in AXIS_METRICS),
-                         report.message])
+    csv.writer(out, lineterminator="\n").writerows(rows)
     return out.getvalue()
+
+
+class CsvStream:
+    """The sweep's CSV, written as the chunks finish (a reader sees every finished row; after a kill, the
+    rows so far), in the order they finish; :meth:`close` puts the rows in the order of a local sweep."""
+
+    def __init__(self, path: Path, header: str):
+        self.path, self.header = path, header
+        self.text: dict[tuple[int, int], str] = {}
+        self.error: str | None = None
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.file = path.open("w")
+        self._write(header)
+
+    def add(self, key: tuple[int, int], text: str) -> None:
+        """The lines of chunk ``key`` (controller, first variant)."""
+        self.text[key] = text
+        self._write(text)
+
+    def _write(self, text: str) -> None:
+        if self.error is None:
+            try:
+                self.file.write(text)
+                self.file.flush()
+            except OSError as exc:       # the disk filled: the rows stay in memory for the final write
+                self.error = f"{self.path}: cannot write ({exc.strerror or exc})"
+
+    def close(self) -> str | None:
+        """Finish the file (sorted, atomically, unless it already is in order); the error, if writing failed."""
+        with contextlib.suppress(OSError):
+            self.file.close()
+        keys = list(self.text)
+        if self.error is not None or keys != sorted(keys):
+            try:
+                write_atomic(self.path, self.header + "".join(self.text[k] for k in sorted(keys)))
+                self.error = None
+            except OSError as exc:
+                self.error = f"{self.path}: cannot write ({exc.strerror or exc})"
+        return self.error
 
 
 def metric_value(report: RunReport, metric: str) -> float:
@@ -177,11 +246,12 @@ def _display(metric: str) -> tuple[str, float]:
     return metric[: -len(unit) - 1].replace("_", " ") + f" [{unit}]", 1.0
 
 
-def summary(metric: str, results: dict[str, list[tuple[tuple, dict]]]) -> str:
+def summary(metric: str, results: dict[str, list[tuple[tuple, float]]]) -> str:
+    """Per controller: its variants, those ok, and the best, median and worst of ``metric`` (values per variant)."""
     label, scale = _display(metric)
     lines = [f"{'controller':<11}{'variants':>9}{'ok':>6}  {label}: best / median / worst, worst variant"]
     for controller, runs in results.items():
-        values = np.array([metric_value(r, metric) for _, r in runs])
+        values = np.array([value for _, value in runs], dtype=float)
         ok = np.isfinite(values)
         line = f"{controller:<11}{len(runs):>9}{int(ok.sum()):>6}"
         if ok.any():
@@ -193,62 +263,129 @@ def summary(metric: str, results: dict[str, list[tuple[tuple, dict]]]) -> str:
     return "\n".join(lines)
 
 
+class Sweep:
+    """One sweep: its chunks of variants (run here or on a cluster), the CSV written as they finish, the
+    progress line, and the plot and summary of the rows finished."""
+
+    def __init__(self, args: argparse.Namespace):
+        self.args = args
+        self._conditions = condition_fields(args)
+        self.names = [name for name, _ in args.vary]
+        self.plot = args.plot or args.out.with_suffix(f".{args.format or FORMATS[0]}")
+        self.stream: CsvStream | None = None
+        self.values: dict[tuple[int, int], list[tuple[tuple, float]]] = {}
+        self.total = self.done = 0
+        self.started, self.running_since = time.perf_counter(), None
+
+    def run(self) -> None:
+        """Check everything, then run the chunks until all are done (raises TwinError, SimulationError,
+        KeyboardInterrupt; the rows finished by then are kept for :meth:`finish`)."""
+        args = self.args
+        self.fmt = figure_format(self.plot, args.format)
+        check_distinct_outputs({"--out": args.out, "--plot": self.plot}, condition_inputs(args))
+        for path in (args.out, self.plot):
+            check_output_path(path)
+        chosen = variations(args.vary, args.samples, args.seed)
+        with contextlib.ExitStack() as stack:
+            cluster = stack.enter_context(Cluster(args.dask)) if args.dask else None
+            size = args.batch_size if cluster is None else max(1, min(
+                args.batch_size, math.ceil(len(chosen) / (CHUNKS_PER_THREAD * cluster.threads()))))
+            chunks = self._chunks(chosen, size)
+            self.total = len(chosen) * len(args.controller)
+            self.stream = CsvStream(args.out, csv_header(self.names))
+            self._progress()
+            work = ((start, [self._config(n, v) for v in variants]) for n, start, variants in chunks)
+            # a cluster's workers run their chunks single-threaded, a process per core (twin.sim.cluster)
+            finished = (cluster.results(run_chunk, list(work)) if cluster else
+                        ((i, run_chunk(chunk, args.threads)) for i, chunk in enumerate(work)))
+            for i, reports in finished:
+                self._add(*chunks[i], reports)
+
+    def _chunks(self, chosen: list[tuple], size: int) -> list[tuple[int, int, list[RunConfig]]]:
+        """(controller, first variant, configurations) of every chunk, after the up-front checks (the
+        configurations are made as a chunk is taken: 100 000 of them take 0.3 s)."""
+        out = []
+        for n in range(len(self.args.controller)):
+            check_variants({i: self._config(n, chosen[i]) for i in checked_up_front(chosen)})
+            out += [(n, start, chosen[start:start + size]) for start in range(0, len(chosen), size)]
+        return out
+
+    def _config(self, n: int, variant: tuple) -> RunConfig:
+        return RunConfig(controller=self.args.controller[n], variation=variant, **self._conditions)
+
+    def _add(self, n: int, start: int, variants: list[tuple], reports: list[RunReport]) -> None:
+        """A chunk's finished variants into the CSV; a variant stopped by a signal ends the sweep."""
+        done = [r for r in reports if r.status != "interrupted"]
+        rows = [(self.args.controller[n], start + k, v, r) for k, (v, r) in enumerate(zip(variants, done))]
+        self.stream.add((n, start), csv_rows(rows))
+        self.values[n, start] = [(variant, metric_value(r, self.args.metric)) for _, _, variant, r in rows]
+        self.done += len(done)
+        self._progress()
+        if len(done) < len(reports):
+            stop = KeyboardInterrupt()
+            stop.signal_name = next(r.signal for r in reports if r.status == "interrupted") or "SIGINT"
+            raise stop
+
+    def _progress(self) -> None:
+        now = time.perf_counter()
+        self.running_since = self.running_since or now      # the time left from the runs' pace alone
+        left = (f", about {(now - self.running_since) / self.done * (self.total - self.done):.0f} s left"
+                if 0 < self.done < self.total else "")
+        elapsed = now - self.started
+        print(f"sweep: {self.done}/{self.total} runs ({elapsed:.1f} s{left})", file=sys.stderr, flush=True)
+
+    def results(self) -> dict[str, list[tuple[tuple, float]]]:
+        """The finished variants' plotted metric, per controller, in the sweep's order."""
+        out: dict[str, list[tuple[tuple, float]]] = {c: [] for c in self.args.controller}
+        for n, start in sorted(self.values):
+            out[self.args.controller[n]] += self.values[n, start]
+        return out
+
+    def finish(self) -> list[str]:
+        """Close the CSV and write the plot of the rows finished; the outputs that failed, one line each."""
+        failed = [error for error in [self.stream.close()] if error]
+        plotted = {c: runs for c, runs in self.results().items() if runs}
+        if plotted:
+            grid = self.args.samples is None
+            try:
+                write_atomic(self.plot, sweep_figure(self.names, grid, plotted, self.args.metric, self.fmt))
+            except OSError as exc:      # checked before the sweep: the sweep stands, its output failed
+                failed.append(f"{self.plot}: cannot write ({exc.strerror or exc})")
+        return failed
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    plot = args.plot or args.out.with_suffix(f".{args.format or FORMATS[0]}")
-    names = [name for name, _ in args.vary]
-    grid = args.samples is None
+    sweep = Sweep(args)
     restore_signals = command_signals()
-    results: dict[str, list[tuple[tuple, dict]]] = {}
-    interrupted = None
-    failed: list[str] = []
+    stopped, status = None, 0
     try:
-        fmt = figure_format(plot, args.format)
-        check_distinct_outputs({"--out": args.out, "--plot": plot}, condition_inputs(args))
-        for path in (args.out, plot):
-            check_output_path(path)
-        chosen = variations(args.vary, args.samples, args.seed)
-        total, started = len(chosen) * len(args.controller), time.perf_counter()
-        for n, controller in enumerate(args.controller):
-            configs = [RunConfig(controller=controller, variation=v, **condition_fields(args)) for v in chosen]
-
-            def progress(done: int, n=n) -> None:
-                finished, elapsed = n * len(chosen) + done, time.perf_counter() - started
-                left = f", about {elapsed / finished * (total - finished):.0f} s left" if 0 < finished < total else ""
-                print(f"sweep: {finished}/{total} runs ({elapsed:.1f} s{left})", file=sys.stderr, flush=True)
-            runs = run_batch(configs, args.threads, args.batch_size, progress=progress)
-            results[controller] = list(zip(chosen, runs))
-            stopped = [r for r in runs if r.status == "interrupted"]
-            if stopped:
-                interrupted = stopped[0]
-                break
-        rows = [(c, i, v, report) for c, runs in results.items() for i, (v, report) in enumerate(runs)]
-        values = {c: [(v, metric_value(r, args.metric)) for v, r in runs] for c, runs in results.items()}
-        for path, content in ((args.out, lambda: csv_text(names, rows)),
-                              (plot, lambda: sweep_figure(names, grid, values, args.metric, fmt))):
-            try:
-                write_atomic(path, content())
-            except OSError as exc:      # checked before the sweep: the sweep stands, its output failed
-                failed.append(f"{path}: cannot write ({exc.strerror or exc})")
-    except TwinError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt as exc:    # a signal outside the loop (while loading): nothing ran
-        print(f"{parser.prog}: interrupted by {getattr(exc, 'signal_name', 'SIGINT')} before the sweep",
-              file=sys.stderr)
-        return EXIT_SIGNAL[getattr(exc, "signal_name", "SIGINT")]
+        sweep.run()
+    except SimulationError as exc:      # the cluster was lost under the sweep
+        stopped, status = f"error: {exc}", EXIT_RUN_FAILED
+    except TwinError as exc:            # bad input, or a variant refused in its chunk
+        stopped, status = f"error: {exc}", EXIT_USAGE
+    except KeyboardInterrupt as exc:
+        name = getattr(exc, "signal_name", "SIGINT")
+        stopped, status = f"interrupted by {name}", EXIT_SIGNAL[name]
     finally:
         restore_signals()
-    print(summary(args.metric, results))
+    if sweep.stream is None:            # nothing ran, nothing is written
+        print(f"{parser.prog}: {stopped}{' before the sweep' if status in EXIT_SIGNAL.values() else ''}",
+              file=sys.stderr)
+        return status
+    failed = sweep.finish()
+    print(summary(args.metric, sweep.results()))
     for error in failed:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
+    if stopped:
+        print(f"{parser.prog}: {stopped}; the {sweep.done} of {sweep.total} runs finished are written to {args.out}",
+              file=sys.stderr)
+        return status
     if failed:
         return EXIT_RUN_FAILED
-    print(f"wrote {args.out} and {plot}")
-    if interrupted is not None:
-        print(f"{parser.prog}: {interrupted.message}; the results so far are written", file=sys.stderr)
-        return EXIT_SIGNAL[interrupted.signal or "SIGINT"]
+    print(f"wrote {args.out} and {sweep.plot}")
     return 0
 
 

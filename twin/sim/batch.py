@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from twin.errors import ParameterError, TwinError
 from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
@@ -36,38 +36,43 @@ def _shared(configs: Sequence[RunConfig]) -> RunConfig:
 
 def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 256, block_steps: int = 5000,
               progress: Callable[[int], None] | None = None,
-              sinks: Callable[[int], Sequence[Sink]] | None = None) -> list[RunReport]:
+              sinks: Callable[[int], Sequence[Sink]] | None = None, first_index: int = 0) -> list[RunReport]:
     """Simulate the variants ``configs`` together; return each one's result and metrics report.
 
-    Every variant is checked before anything runs; they are then prepared and simulated
-    ``batch_size`` at a time (one loop each), so memory grows with the batch size,
-    not with the number of variants.
+    The variants are prepared, checked and simulated ``batch_size`` at a time (one loop each), so
+    memory grows with the batch size, not with the number of variants, and the first batch starts at
+    once (checking 100 000 variants takes minutes: :func:`check_variants` checks some up front).
 
     Args:
         configs: configurations differing only in ``variation``.
         nthread: threads stepping the physics (0: all cores).
         batch_size: most variants simulated at once.
         block_steps: control periods per block of rows.
-        progress: called with the number of variants finished: 0 once every variant is checked, then
-            after each batch.
+        progress: called with the number of variants finished: 0 once the shared setup is loaded,
+            then after each batch.
         sinks: more sinks for the variant of a given index (e.g. a MemorySink to keep its rows);
             by default a variant's rows only go to its metrics.
+        first_index: the index of ``configs[0]`` in the caller's numbering (a sweep's chunk), for the
+            error naming a variant that cannot run.
 
     Returns:
         The RunReport of each config, in order, as twin.sim.simulation.run returns it; after an
         interrupt (SIGINT, SIGTERM) the variants not yet started are left out.
+
+    Raises:
+        TwinError: naming the first variant of a batch that cannot run (before that batch runs; the
+            batches before it have run).
     """
     if not configs:
         return []
     config = _shared(configs)
     base = prepare(config)
-    for index, c in enumerate(configs):     # all checked first, then let go: memory is one chunk's
-        _checked_variant(base, c.variation, index)
     if progress is not None:
-        progress(0)                         # every variant can run: say so before the first batch
+        progress(0)                         # the shared setup loads: say so before the first batch
     out: list[RunReport] = []
     for start in range(0, len(configs), batch_size):
-        chunk = [vary(base, c.variation) for c in configs[start:start + batch_size]]
+        chunk = [_checked_variant(base, c.variation, first_index + start + k)
+                 for k, c in enumerate(configs[start:start + batch_size])]
         extra = [list(sinks(start + i)) if sinks else [] for i in range(len(chunk))]
         results = _run_chunk(base, chunk, nthread or os.cpu_count() or 1, block_steps, extra)
         out += results
@@ -78,10 +83,26 @@ def run_batch(configs: Sequence[RunConfig], nthread: int = 0, batch_size: int = 
     return out
 
 
-def _checked_variant(base: Setup, variation: Sequence[tuple[str, float]], index: int) -> None:
-    """Raise the variant's own error, naming it, if ``variation`` cannot run."""
+def run_chunk(chunk: tuple[int, Sequence[RunConfig]], nthread: int = 1) -> list[RunReport]:
+    """A chunk ``(index of its first variant, configs)`` of a larger sweep run as one batch (a cluster's task)."""
+    first, configs = chunk
+    return run_batch(configs, nthread, batch_size=max(1, len(configs)), first_index=first)
+
+
+def check_variants(configs: Mapping[int, RunConfig]) -> None:
+    """Check the variants ``{index: config}`` of one batch as run_batch would before running them (raises
+    the TwinError naming the first that cannot run): about 2.5 ms a variant that copies the model."""
+    if not configs:
+        return
+    base = prepare(_shared(list(configs.values())))
+    for index, config in configs.items():
+        _checked_variant(base, config.variation, index)
+
+
+def _checked_variant(base: Setup, variation: Sequence[tuple[str, float]], index: int) -> Setup:
+    """The setup of ``variation``; raises the variant's own error, naming it, if it cannot run."""
     try:
-        vary(base, variation)
+        return vary(base, variation)
     except TwinError as exc:
         where = ", ".join(f"{name}={value:.6g}" for name, value in variation)
         raise type(exc)(f"variant {index} ({where}): {exc}") from None

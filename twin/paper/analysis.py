@@ -148,8 +148,8 @@ def _axis_pair(report: dict, key: str) -> str:
 
 
 def fig16_table(r: Results) -> list[str]:
-    head = ["plant", "Je, Be", *(f"{c.upper()} mean x1, x2 [um]" for c in FIG16_CONTROLLERS),
-            *(f"{c.upper()} max x1, x2 [um]" for c in FIG16_CONTROLLERS)]
+    head = ["plant", "Je, Be", *(f"{c.upper()} mean x1, x2 [µm]" for c in FIG16_CONTROLLERS),
+            *(f"{c.upper()} max x1, x2 [µm]" for c in FIG16_CONTROLLERS)]
     rows = [["nominal", "x 1, x 1", *(_axis_pair(r.sim[c], "mean_abs_error_m") for c in FIG16_CONTROLLERS),
              *(_axis_pair(r.sim[c], "max_abs_error_m") for c in FIG16_CONTROLLERS)]]
     for v, (fj, fb) in VARIANTS.items():
@@ -168,7 +168,7 @@ def fig17_table(r: Results) -> list[str]:
             rows.append([f"{short} abs e", axis or "both (sum)", f"{a * UM:.3f}", f"{b * UM:.3f}",
                          f"{get(r.fast['smcu'][0]) * UM:.3f}", _pct(b / a - 1),
                          _pct(PAPER_FIG17_CHANGE[short]) if axis is None else "-"])
-    return markdown_table(["metric", "axis", "ASMC [um]", "ASMCU [um]", "SMCU [um]", "ASMCU vs ASMC, twin",
+    return markdown_table(["metric", "axis", "ASMC [µm]", "ASMCU [µm]", "SMCU [µm]", "ASMCU vs ASMC, twin",
                            "paper"], rows)
 
 
@@ -181,8 +181,8 @@ def circle_table(r: Results, scenario: str) -> list[str]:
                                                          "mean_contour_error_m", "max_contour_error_m",
                                                          "max_tracking_error_m")),
                      f"{m['max_contour_error_m'] / asmc:.2f}"])
-    return markdown_table(["controller", "max abs radial error [um]", "circular deviation [um]",
-                           "mean contour error [um]", "max contour error [um]", "max tracking error (vector) [um]",
+    return markdown_table(["controller", "max abs radial error [µm]", "circular deviation [µm]",
+                           "mean contour error [µm]", "max contour error [µm]", "max tracking error (vector) [µm]",
                            "max contour / ASMC"], rows)
 
 
@@ -219,17 +219,17 @@ def _calibration(scenario: str) -> str:
 
 
 def per_axis_max(trials: Sequence[dict]) -> str:
-    """Each axis's max |e| [um], the mean over the trials."""
+    """Each axis's max |e| [µm], the mean over the trials."""
     return ", ".join(f"{np.mean([t['axes'][a]['max_abs_error_m'] for t in trials]) * UM:.2f}" for a in AXES)
 
 
 PREVIOUS_TABLE4_UM = {"asmc": (1.121, 1.284, 0.731, 0.721), "asmcu": (1.067, 0.580, 0.075, 0.142)}
-"""The previous version's paper-sim results (max x1, max x2, mean x1, mean x2 [um]), before the exact stick:
+"""The previous version's paper-sim results (max x1, max x2, mean x1, mean x2 [µm]), before the exact stick:
 history, quoted to say what changed."""
 
 
 def true_error_table(reports: dict[str, dict]) -> list[str]:
-    """Measured (encoder) against true (table) errors per controller and axis [um]."""
+    """Measured (encoder) against true (table) errors per controller and axis [µm]."""
     rows = [[c, *(f"{reports[c]['axes'][a][k] * UM:.3f}" for a in AXES
                   for k in ("max_abs_error_m", "table_max_abs_error_m", "mean_abs_error_m", "table_mean_abs_error_m"))]
             for c in reports]
@@ -424,7 +424,7 @@ def what_changed_fields(r: Results) -> dict[str, str]:
         return tuple(a[x][k] * UM for k in ("max_abs_error_m", "mean_abs_error_m") for x in AXES)
 
     def cells(values):
-        return f"max {values[0]:.3f} / {values[1]:.3f}, mean {values[2]:.3f} / {values[3]:.3f} um"
+        return f"max {values[0]:.3f} / {values[1]:.3f}, mean {values[2]:.3f} / {values[3]:.3f} µm"
 
     return {
         "cells_previous_table4_um_asmc": format(cells(PREVIOUS_TABLE4_UM["asmc"]), ""),

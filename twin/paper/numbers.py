@@ -45,7 +45,7 @@ def _with_paper(value_um: float, paper: float | None) -> str:
 
 def table4(reports: dict[str, dict], controllers: Sequence[str] = SIM_CONTROLLERS) -> list[str]:
     """Table 4 rows (one run per controller), the paper's values in parentheses."""
-    head = ["controller", "max x1 [um]", "max x2 [um]", "mean x1 [um]", "mean x2 [um]", "std u x1 [N]",
+    head = ["controller", "max x1 [µm]", "max x2 [µm]", "mean x1 [µm]", "mean x2 [µm]", "std u x1 [N]",
             "std u x2 [N]", "energy [J]", "eq. (31) energy [J]", "no regen. [J]"]
     rows = []
     for name in controllers:
@@ -88,7 +88,7 @@ def _axis(trials: list[dict], axis: str, key: str) -> list[float]:
 
 def table5(trials: dict[str, list[dict]], controllers: Sequence[str] = EXPERIMENT_CONTROLLERS) -> list[str]:
     """Table 5 rows (mean [min, max] over the trials), the paper's values in parentheses."""
-    head = ["controller", "max x1 [um]", "max x2 [um]", "mean x1 [um]", "mean x2 [um]", "energy [J]",
+    head = ["controller", "max x1 [µm]", "max x2 [µm]", "mean x1 [µm]", "mean x2 [µm]", "energy [J]",
             "std u x1 [N]", "std u x2 [N]"]
     rows = []
     for name in controllers:

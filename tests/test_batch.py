@@ -88,3 +88,13 @@ def test_a_variant_that_mujoco_warns_about_stops_as_its_single_run_does(tmp_path
         assert result.status == alone.status == "diverged"
         assert (result.periods, result.message) == (alone.periods, alone.message.split(" (")[0])
         assert "MuJoCo warning mjWARN_BADQVEL" in result.message and result.periods == 0
+
+
+def test_a_chunk_of_a_sweep_names_its_variant_that_cannot_run_by_its_index_in_the_sweep():
+    """Variants are checked in their chunk (twin.sweep checks only some up front): the error names the
+    variant by its place in the whole sweep."""
+    from twin.errors import TwinError
+    from twin.sim.batch import run_chunk
+    configs = [RunConfig(duration_s=0.05, variation=(("friction", f),)) for f in (1.0, 1000.0)]
+    with pytest.raises(TwinError, match=r"variant 41 \(friction=1000\)"):
+        run_chunk((40, configs))

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import csv
+import signal
 import subprocess
+import sys
 
 import pytest
-from helpers import cli
+from helpers import REPO, cli
 from PIL import Image
 
 pytestmark = pytest.mark.slow   # runs the command lines in subprocesses
@@ -79,3 +81,44 @@ def test_the_progress_says_when_the_variants_are_checked_and_how_long_is_left(tm
     lines = [line for line in proc.stderr.splitlines() if line.startswith("sweep: ")]
     assert lines[0].startswith("sweep: 0/4 runs (") and lines[-1].startswith("sweep: 4/4 runs (")
     assert "s left)" in lines[1] and "left" not in lines[-1]
+
+
+def _progress_lines(proc: subprocess.Popen, count: int) -> list[str]:
+    """The first ``count`` progress lines of a running sweep (its other lines dropped)."""
+    lines = []
+    for line in proc.stderr:
+        if line.startswith("sweep: "):
+            lines.append(line)
+            if len(lines) == count:
+                break
+    return lines
+
+
+def _popen_sweep(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "twin.sweep", *args], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def test_a_sweep_of_100000_samples_shows_its_progress_within_a_second_and_keeps_its_rows_on_sigint(tmp_path):
+    """The variants are checked in their chunks (a few up front): the first progress line comes at once,
+    the second says how long is left, and Ctrl-C leaves a CSV of the variants finished, exit 130."""
+    out = tmp_path / "big.csv"
+    proc = _popen_sweep("--vary", "mass=0.8:1.2", "--vary", "friction=0.5:1.5", "--samples", "100000",
+                        "--duration", "0.05", "--batch-size", "32", "--out", str(out))
+    try:
+        first, second = _progress_lines(proc, 2)
+        assert first.startswith("sweep: 0/100000 runs (")
+        assert float(first.split("(")[1].split(" s")[0]) < 1.0      # seconds since the sweep started
+        assert second.startswith("sweep: 32/100000 runs (") and "s left)" in second
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    errors = [line for line in stderr.splitlines() if not line.startswith("sweep: ")]
+    assert len(errors) == 1 and "interrupted by SIGINT" in errors[0], stderr
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) >= 32 and len(rows) % 32 == 0       # whole chunks: the one cut short is not a row
+    assert [int(r["variant"]) for r in rows] == list(range(len(rows)))
+    assert all(r["status"] == "ok" for r in rows)
+    assert f"the {len(rows)} of 100000 runs finished are written" in errors[0]

@@ -105,17 +105,14 @@ def _on_worker(function: Callable, item: Any, client_anchors: dict[str, str], kw
     return function(_rebased(item, client_anchors, _anchors()), **kwargs)
 
 
-@contextlib.contextmanager
-def _quiet_distributed() -> Iterator[None]:
-    """distributed logs every lost connection and closing worker with tracebacks; the commands say
-    what happened in one line instead."""
-    logger = logging.getLogger("distributed")
-    level = logger.level
-    logger.setLevel(logging.CRITICAL)
-    try:
-        yield
-    finally:
-        logger.setLevel(level)
+def _quiet_distributed() -> None:
+    """distributed logs every lost connection and closing worker with tracebacks, from its own threads and
+    until the process ends; the commands say what happened in one line instead."""
+    import distributed  # noqa: F401  (its logging configuration first, then the levels over it)
+
+    for name in [n for n in logging.root.manager.loggerDict if n.split(".")[0] in ("distributed", "tornado")]:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 
 class Cluster:
@@ -128,7 +125,7 @@ class Cluster:
 
     def __enter__(self) -> Cluster:
         try:
-            self._stack.enter_context(_quiet_distributed())
+            _quiet_distributed()
             self.client = self._connect()
         except BaseException:
             self._stack.close()

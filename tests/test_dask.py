@@ -181,3 +181,45 @@ def test_a_task_reads_the_shipped_files_of_the_worker_that_runs_it(tmp_path):
     assert first.model == DEFAULT_MODEL and first.params == own
     assert second.params == DEFAULT_PARAMS_FILE.parent / "calibrated" / "x.toml"
     assert second.model == DEFAULT_MODEL
+
+
+CALIBRATION = """controller = "asmc"
+scenario = "paper-experiment"
+seeds = 2
+duration_s = 0.05
+[targets.x1]
+max_abs_error_m = 2e-6
+[targets.x2]
+max_abs_error_m = 2e-6
+[fit]
+eps = [1.0e-4, 1.0e-2]
+"""
+
+
+@pytest.mark.slow
+def test_a_calibration_on_a_local_cluster_evaluates_what_it_evaluates_here(tmp_path):
+    targets = tmp_path / "targets.toml"
+    targets.write_text(CALIBRATION)
+    reports = []
+    for name, extra in (("here", []), ("cluster", ["--dask", "local:2"])):
+        out = tmp_path / f"{name}.toml"
+        proc = cli("twin.calibrate", str(targets), "--out", str(out), "--grid", "3", "--max-evaluations", "2",
+                   "--quiet", *extra, timeout=180)
+        assert proc.returncode == 0, proc.stderr
+        reports.append(json.loads(out.with_suffix(".json").read_text()))
+    here, cluster = reports
+    assert cluster["evaluations"] == here["evaluations"] and cluster["J"] == here["J"]
+
+
+@pytest.mark.slow
+def test_the_reproductions_runs_on_a_local_cluster_are_the_runs_here():
+    import numpy as np
+
+    from twin.paper.jobs import build_jobs, run_jobs
+    jobs = [job for job in build_jobs(0.05, 1) if job.key[0] in ("table4", "fig16")][:4]
+    here = run_jobs(jobs, 1, progress=False)
+    cluster = run_jobs(jobs, 1, progress=False, dask="local:2")
+    assert list(cluster) == list(here)
+    for key, (report, series) in here.items():
+        assert cluster[key][0] == report
+        assert all(np.array_equal(cluster[key][1][name], values) for name, values in series.items())

@@ -55,6 +55,7 @@ from twin.plant.factors import CONSTANT_PREFIX
 from twin.plant.feed_drive import AXES
 from twin.reference.scenarios import SCENARIOS
 from twin.sim.batch import run_batch
+from twin.sim.cluster import Cluster, add_dask_option
 from twin.sim.parallel import worker_pool
 from twin.sim.params import load_params
 from twin.sim.result import RunReport
@@ -159,7 +160,7 @@ class Objective:
     """J of constant values, each point run on every seed (the seeds in parallel on ``pool``, a point's
     variants batched); remembers every evaluation."""
 
-    def __init__(self, targets: Targets, params: Path, pool: Executor):
+    def __init__(self, targets: Targets, params: Path, pool: Executor | Cluster):
         self.targets, self.params, self.pool = targets, params, pool
         self.base = load_params(params).smc
         self.evaluations: list[dict] = []
@@ -197,9 +198,13 @@ class Objective:
 
 
 def calibrate(targets: Targets, params: Path, grid: int = 5, max_evaluations: int = 40,
-              progress=lambda line: None, processes: int = os.cpu_count() or 1) -> dict:
+              progress=lambda line: None, processes: int = os.cpu_count() or 1, dask: str | None = None) -> dict:
     """Grid, then Nelder-Mead; returns the fit (best constants, J, metrics) and every evaluation.
-    The seeds run in parallel on ``processes`` worker processes (kept for the whole search)."""
+    The seeds run in parallel on ``processes`` worker processes (kept for the whole search) or, with
+    ``dask`` (twin.sim.cluster's ``local:N`` or ``tcp://host:8786``), as tasks of a Dask cluster."""
+    if dask is not None:
+        with Cluster(dask) as cluster:      # an interrupt cancels the cluster's tasks (Cluster.results)
+            return _search(Objective(targets, params, cluster), targets, grid, max_evaluations, progress)
     workers = min(targets.seeds, processes)
     compile_ahead([RunConfig(controller=targets.controller, scenario=targets.scenario, params=params)])
     with worker_pool(workers) as pool:
@@ -286,6 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grid", type=integer(2, 12), default=5, help="grid values per constant (default: %(default)s)")
     p.add_argument("--max-evaluations", type=integer(0, 1000), default=40,
                    help="Nelder-Mead evaluations after the grid (default: %(default)s)")
+    add_dask_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     return p
 
@@ -307,7 +313,8 @@ def _calibrate_and_write(args: argparse.Namespace) -> int:
     targets = load_targets(args.targets)
     base_constants = load_params(base).smc
     result = calibrate(targets, base, args.grid, args.max_evaluations,
-                       progress=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr)))
+                       progress=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr)),
+                       dask=args.dask)
     fit = result["fit"]
     fitted = ", ".join(f"{n} = {v:.6g} (was {getattr(base_constants, n):.6g})" for n, v in fit["constants"].items())
     header = (f"# Calibrated by `python -m twin.calibrate {args.targets.name}`: {fitted}"

@@ -36,6 +36,7 @@ from twin.paper.labels import FORMATS
 from twin.paper.markdown import write_report
 from twin.paper.report import PAPER_TRIALS, draw_figures, results_text
 from twin.plant.feed_drive import DEFAULT_MODEL
+from twin.sim.cluster import add_dask_option
 
 DEFAULT_OUT = Path("reproduction")
 """Where the report goes by default: a folder of the working directory, never the installed package."""
@@ -49,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="trials per controller in the experiment (default: %(default)s, the paper's)")
     p.add_argument("--processes", type=integer(1), default=os.cpu_count() or 1,
                    help="worker processes (default: one per core)")
+    add_dask_option(p)
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
                    help="where results.md and figures/ go (default: ./%(default)s/ in the working directory; "
                         "the repository's docs/results.md: --out docs)")
@@ -75,7 +77,7 @@ def _reproduce(args: argparse.Namespace, argv: list[str] | None) -> int:
         if not DEFAULT_MODEL.is_file():
             raise TwinError(f"{DEFAULT_MODEL}: the shipped model is missing")
         jobs = build_jobs(args.duration, args.seeds)
-        results = Results(run_jobs(jobs, args.processes, progress=not args.no_progress), args.seeds)
+        results = Results(run_jobs(jobs, args.processes, progress=not args.no_progress, dask=args.dask), args.seeds)
         # Everything is written beside the outputs first and moved into place at the end: an interrupt,
         # a failed run or a full disk leaves the previous report whole, never half of a new one.
         with tempfile.TemporaryDirectory(prefix=".reproduce-", dir=args.out) as staging:

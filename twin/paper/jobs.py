@@ -18,6 +18,7 @@ from twin.plant.feed_drive import AXES
 from twin.plant.model_files import MACHINE_MODEL, VARIANTS, variant_path
 from twin.reference.contour import path_distance_m, radial_error_m
 from twin.reference.trajectory import CIRCLE_CENTRE_M, CIRCLE_FEED_M_S, CIRCLE_RADIUS_M, CIRCLE_RAMP_S, get_trajectory
+from twin.sim.cluster import Cluster
 from twin.sim.parallel import map_processes
 from twin.sim.rows import MemorySink
 from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
@@ -98,13 +99,19 @@ def run_job(job: Job) -> tuple[dict, dict[str, np.ndarray]]:
     return report, series
 
 
-def run_jobs(jobs: Sequence[Job], processes: int, progress: bool = True) -> dict[tuple, tuple[dict, dict]]:
-    """Run every job, on ``processes`` worker processes (1: in this process); results by key."""
-    if processes > 1:
-        compile_ahead([job.config for job in jobs])
+def run_jobs(jobs: Sequence[Job], processes: int, progress: bool = True,
+             dask: str | None = None) -> dict[tuple, tuple[dict, dict]]:
+    """Run every job, on ``processes`` worker processes (1: in this process) or, with ``dask`` (an address
+    of twin.sim.cluster: ``local:N``, ``tcp://host:8786``), on a Dask cluster; results by key."""
     with tqdm(total=len(jobs), desc="runs", unit="run", disable=not progress, file=sys.stderr) as bar:
-        results = map_processes(run_job, jobs, processes, bar.update)
-    return {job.key: result for job, result in zip(jobs, results)}
+        if dask is not None:
+            with Cluster(dask) as cluster:
+                outcomes = cluster.map(run_job, jobs, bar.update)
+        else:
+            if processes > 1:
+                compile_ahead([job.config for job in jobs])
+            outcomes = map_processes(run_job, jobs, processes, bar.update)
+    return {job.key: result for job, result in zip(jobs, outcomes)}
 
 
 def build_jobs(duration_s: float | None, seeds: int) -> list[Job]:

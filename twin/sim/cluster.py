@@ -197,9 +197,13 @@ class Cluster:
             if pending and self.client.status == "running":
                 self.client.cancel(list(pending), force=True)
 
-    def map(self, function: Callable, items: Sequence, **kwargs) -> list:
-        """``function(item)`` of every item on the cluster, in the items' order (a process pool's map)."""
-        out: dict[int, Any] = dict(self.results(function, list(items), **kwargs))
+    def map(self, function: Callable, items: Sequence, done: Callable[[], None] = lambda: None, **kwargs) -> list:
+        """``function(item)`` of every item on the cluster, in the items' order (a process pool's map);
+        ``done()`` after each one finishes."""
+        out: dict[int, Any] = {}
+        for index, result in self.results(function, list(items), **kwargs):
+            out[index] = result
+            done()
         return [out[i] for i in range(len(out))]
 
     def _check_workers(self, since: float | None) -> float | None:

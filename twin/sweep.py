@@ -6,8 +6,10 @@ more controllers, stepping the variants together (twin.sim.batch: MuJoCo's batch
 controllers on arrays). Plant factors scale the MJCF's values (mass, friction, damping); ``gain.*``
 factors scale the sliding-mode gains; ``disturbance_N`` sets the disturbance. Writes a CSV of the
 metrics per controller and variant (SI units) and a plot of one metric over the variations (a
-heat map for a two-factor grid). Every user error ends with one line on stderr and exit status 2;
-an output that fails after the sweep, with exit status 1.
+heat map for a two-factor grid). The variants run in chunks, here or on a Dask cluster (``--dask``,
+docs/scale-out.md); the CSV is written as chunks finish, and Ctrl-C or SIGTERM keeps the finished rows
+(exit 130/143). Every user error ends with one line on stderr and exit status 2; an output that fails,
+or a cluster lost under the sweep, with exit status 1.
 """
 
 from __future__ import annotations

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -86,13 +87,17 @@ def test_metrics_json_is_strict_json(tmp_path):
     assert (os.stat(out).st_mode & 0o644) == 0o644
 
 
-def test_metrics_json_through_a_symlink_writes_the_target(tmp_path):
+@pytest.mark.parametrize("dangling", [False, True])
+def test_an_output_through_a_symlink_is_refused(tmp_path, dangling):
+    # never written through a link unless asked (asking = naming the target), and no file created
     target = tmp_path / "real.json"
-    target.write_text("{}")
+    if not dangling:
+        target.write_text("{}")
     link = tmp_path / "link.json"
     link.symlink_to(target)
-    assert run_cli("--duration", "0.01", "--metrics-json", str(link)).returncode == 0
-    assert link.is_symlink() and json.loads(target.read_text())["status"] == "ok"
+    proc = run_cli("--duration", "0.01", "--metrics-json", str(link))
+    assert proc.returncode == 2 and "symbolic link" in proc.stderr and len(proc.stderr.splitlines()) == 1
+    assert link.is_symlink() and (target.read_text() == "{}" if not dangling else not target.exists())
 
 
 def test_metrics_path_is_checked_before_the_run(tmp_path):
@@ -305,19 +310,52 @@ def test_a_mujoco_warning_stops_the_run():
     assert result.steps == 1000
 
 
+@pytest.fixture
+def full_disk(tmp_path):
+    """A folder on a 256 kB tmpfs that a recording fills within a second of simulated time (root only)."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a small tmpfs needs root")
+    folder = tmp_path / "small"
+    folder.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(folder)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    yield folder
+    subprocess.run(["umount", "-l", str(folder)], check=False)
+
+
 @pytest.mark.slow
-def test_a_recording_that_cannot_be_written_fails_alone(tmp_path):
-    """A full disk (here /dev/full) under the MCAP file: the run goes on, the metrics and the Rerun
-    recording are written, and the failure is one line with exit status 1."""
-    rrd, metrics = tmp_path / "run.rrd", tmp_path / "m.json"
-    proc = run_cli("--duration", "0.5", "--no-render", "--mcap", "/dev/full", "--rrd", str(rrd),
+@pytest.mark.parametrize("full", ["mcap", "rrd"])
+def test_a_recording_that_fills_the_disk_fails_alone_and_leaves_no_truncated_file(tmp_path, full_disk, full):
+    """The disk under one recording fills during the run: the run goes on, the metrics and the other
+    recording are written whole, the failed file is removed (no truncated file a reader rejects, no
+    staging file), and the failure is one line naming the file and the cause, with exit status 1."""
+    other = "rrd" if full == "mcap" else "mcap"
+    paths = {full: full_disk / f"run.{full}", other: tmp_path / f"run.{other}"}
+    metrics = tmp_path / "m.json"
+    proc = run_cli("--duration", "1.0", "--no-render", "--mcap", str(paths["mcap"]), "--rrd", str(paths["rrd"]),
                    "--metrics-json", str(metrics))
     assert proc.returncode == 1, proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "recording /dev/full" in lines[0] and "Traceback" not in proc.stderr
+    assert len(lines) == 1 and f"recording {paths[full]}" in lines[0] and "no space left" in lines[0], lines
+    assert list(full_disk.iterdir()) == []
     assert json.loads(metrics.read_text())["status"] == "ok"
-    import rerun as rr
-    assert sum(1 for _ in rr.chunk.RrdReader(str(rrd)).stream()) > 10
+    if other == "rrd":
+        import rerun as rr
+        assert sum(1 for _ in rr.chunk.RrdReader(str(paths["rrd"])).stream()) > 10
+    else:
+        from mcap.reader import make_reader
+        with paths["mcap"].open("rb") as fh:
+            assert sum(1 for _ in make_reader(fh).iter_messages()) == 3 * 5000   # /x1, /x2, /xy per period
+
+
+@pytest.mark.slow
+def test_a_full_disk_never_replaces_the_previous_recording(full_disk):
+    previous = full_disk / "run.mcap"
+    previous.write_bytes(b"an earlier recording")
+    proc = run_cli("--duration", "1.0", "--no-render", "--mcap", str(previous))
+    assert proc.returncode == 1 and "no space left" in proc.stderr
+    assert previous.read_bytes() == b"an earlier recording" and list(full_disk.iterdir()) == [previous]
 
 
 def test_an_unknown_gl_backend_is_one_line_and_exit_2():
@@ -329,17 +367,101 @@ def test_an_unknown_gl_backend_is_one_line_and_exit_2():
         "twin: error: invalid value for environment variable MUJOCO_GL: bogus (unset it, or use egl, osmesa or glfw)"]
 
 
+@pytest.mark.parametrize("kind", ["device", "fifo", "directory"])
+def test_an_output_that_is_not_a_regular_file_is_refused(tmp_path, kind):
+    """Only regular files (and /dev/null) take outputs: a pipe would hang the run, a device eat it."""
+    path = {"device": Path("/dev/full"), "directory": tmp_path}.get(kind, tmp_path / "pipe")
+    if kind == "fifo":
+        os.mkfifo(path)
+    for option in ("--mcap", "--rrd", "--metrics-json"):
+        proc = run_cli("--duration", "0.01", option, str(path))
+        assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1, proc.stderr
+        assert f"{path}: is a" in proc.stderr
+
+
+def test_dev_null_takes_every_output():
+    proc = run_cli("--duration", "0.05", "--no-render", "--mcap", os.devnull, "--rrd", os.devnull,
+                   "--metrics-json", os.devnull)
+    assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize("option", ["--model", "--params", "--trajectory"])
+def test_an_input_that_is_a_pipe_is_refused_without_waiting_on_it(tmp_path, option):
+    pipe = tmp_path / "input.csv"
+    os.mkfifo(pipe)                         # nobody writes it: opening it would wait forever
+    proc = run_cli("--duration", "0.01", option, str(pipe))
+    assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1, proc.stderr
+    assert "is a pipe (FIFO), not a regular file" in proc.stderr and option in proc.stderr
+
+
+def test_an_output_hard_linked_to_an_input_is_refused(tmp_path):
+    model = tmp_path / "model.xml"
+    model.write_bytes(Path(REPO / "models" / "feed_drive_xy.xml").read_bytes())
+    link = tmp_path / "out.mcap"
+    os.link(model, link)
+    proc = run_cli("--duration", "0.01", "--model", str(model), "--mcap", str(link))
+    assert proc.returncode == 2 and "the input file of --model" in proc.stderr
+    assert link.read_bytes() == model.read_bytes()
+
+
 @pytest.mark.slow
-def test_a_rerun_file_that_cannot_start_leaves_the_mcap_recording(tmp_path):
-    mcap_path = tmp_path / "run.mcap"
-    proc = run_cli("--duration", "0.3", "--no-render", "--rrd", "/dev/full", "--mcap", str(mcap_path))
-    assert proc.returncode == 1, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "recording /dev/full: cannot start" in lines[0]
-    assert "the other recording goes on" in lines[0]
+def test_two_runs_writing_one_file_leave_one_whole_recording(tmp_path):
+    out = tmp_path / "run.mcap"
+    command = [sys.executable, "-m", "twin.run", "--duration", "1.0", "--no-render", "--mcap", str(out)]
+    runs = [subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for _ in range(2)]
+    assert [p.wait(timeout=120) for p in runs] == [0, 0]
     from mcap.reader import make_reader
-    with mcap_path.open("rb") as fh:
-        assert sum(1 for _ in make_reader(fh).iter_messages()) == 2 * 1500 + 1500   # /x1, /x2 and /xy per period
+    with out.open("rb") as fh:
+        assert sum(1 for _ in make_reader(fh).iter_messages()) == 3 * 5000
+    assert [p.name for p in tmp_path.iterdir()] == ["run.mcap"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("victim", ["writer", "render worker"])
+def test_a_killed_writer_or_render_worker_is_noticed_at_once(tmp_path, victim):
+    """SIGKILL to the recording's writer process (or its render worker): the run goes on to its end;
+    a lost writer's files are removed, with one line and exit 1; a lost render worker costs the frames
+    after it, with one warning line."""
+    rrd, mcap_path, metrics = tmp_path / "run.rrd", tmp_path / "run.mcap", tmp_path / "m.json"
+    proc = subprocess.Popen([sys.executable, "-m", "twin.run", "--duration", "60", "--rrd", str(rrd), "--mcap",
+                             str(mcap_path), "--metrics-json", str(metrics)], cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    target = _descendant(proc.pid, depth=1 if victim == "writer" else 2)
+    os.kill(target, signal.SIGKILL)
+    killed = time.monotonic()
+    _, stderr = proc.communicate(timeout=300)
+    assert json.loads(metrics.read_text())["status"] == "ok"
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    if victim == "writer":
+        assert proc.returncode == 1 and "writer process died (signal 9)" in lines[0]
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["m.json"]
+    else:
+        assert proc.returncode == 0 and "render worker died" in lines[0]
+        from mcap.reader import make_reader
+        with mcap_path.open("rb") as fh:
+            assert make_reader(fh).get_summary().statistics.message_count > 0
+    assert time.monotonic() - killed < 120
+
+
+def _descendant(pid: int, depth: int, timeout_s: float = 60.0) -> int:
+    """The first child (depth 1) or grandchild (depth 2) of ``pid``, once it has started."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        current = [pid]
+        for _ in range(depth):
+            children = []
+            for p in current:
+                try:
+                    children += [int(c) for c in Path(f"/proc/{p}/task/{p}/children").read_text().split()]
+                except OSError:
+                    pass
+            current = children
+        if current:
+            time.sleep(0.5)         # let it start writing
+            return current[0]
+        time.sleep(0.05)
+    raise AssertionError(f"no descendant at depth {depth} of {pid}")
 
 
 @pytest.mark.slow
@@ -379,3 +501,14 @@ def test_a_reference_that_starts_away_from_home_is_refused(tmp_path):
     proc = run_cli("--trajectory", str(path), "--duration", "0.1", "--no-render", "--metrics-json", str(out))
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert "starts away from where the axes are: x1 at 5 mm" in proc.stderr and not out.exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_outputs_are_written_with_the_users_umask(tmp_path, umask):
+    outputs = [tmp_path / "run.rrd", tmp_path / "run.mcap", tmp_path / "m.json"]
+    proc = subprocess.run([sys.executable, "-m", "twin.run", "--duration", "0.05", "--no-render", "--rrd",
+                           str(outputs[0]), "--mcap", str(outputs[1]), "--metrics-json", str(outputs[2])],
+                          cwd=REPO, capture_output=True, text=True, timeout=120, preexec_fn=lambda: os.umask(umask))
+    assert proc.returncode == 0, proc.stderr
+    assert {p.name: oct(p.stat().st_mode & 0o777) for p in outputs} == {p.name: oct(0o666 & ~umask) for p in outputs}

@@ -8,6 +8,7 @@ import json
 import math
 import os
 import signal
+import stat
 import sys
 import tempfile
 from collections.abc import Callable
@@ -139,24 +140,50 @@ def _finite(value):
     return value
 
 
+def _kind(mode: int) -> str:
+    """What a file that is not a regular file is, in words."""
+    for test, kind in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a pipe (FIFO)"), (stat.S_ISSOCK, "a socket"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device")):
+        if test(mode):
+            return kind
+    return "not a regular file"
+
+
 def check_distinct_outputs(outputs: dict[str, Path | None], inputs: dict[str, Path | None] | None = None) -> None:
-    """Refuse two output options naming one file, or an output naming one of the run's input files
-    (raises TwinError): they would overwrite each other, or the input.
+    """Refuse inputs that are not regular files, two output options naming one file, and an output
+    naming one of the run's input files (raises TwinError), before anything is read or written.
+
+    Files are compared by identity (device and inode), so a symlink or a hard link to an input is
+    caught as the input itself. An input that is a pipe, a device or a directory is refused: the twin
+    reads its inputs more than once (a pipe would be empty the second time, a device endless) and
+    must never wait on one.
 
     Args:
         outputs: option (as the user typed it) -> the file it writes, or None.
         inputs: option -> the file it reads (the model, parameter file, trajectory CSV, excitation),
-            or None; only existing regular files are compared.
+            or None; a missing input is left to its loader's message.
     """
-    read: dict[str, str] = {}
+    read: dict[tuple[int, int], str] = {}
     for option, path in (inputs or {}).items():
-        if path is not None and path.is_file():
-            read.setdefault(os.path.realpath(path), option)
-    seen: dict[str, str] = {}
-    for option, path in outputs.items():
-        if path is None or (path.exists() and not path.is_file()):     # /dev/null may take several
+        try:
+            info = os.stat(path) if path is not None else None
+        except OSError:
             continue
-        key = os.path.realpath(path)
+        if info is None:
+            continue
+        if not stat.S_ISREG(info.st_mode):
+            raise TwinError(f"{option} {path}: is {_kind(info.st_mode)}, not a regular file; save it to a file "
+                            "first (the twin reads its inputs more than once)")
+        read.setdefault((info.st_dev, info.st_ino), option)
+    seen: dict[object, str] = {}
+    for option, path in outputs.items():
+        if path is None or os.path.realpath(path) == os.devnull:     # /dev/null may take several
+            continue
+        try:
+            info = os.stat(path)
+            key: object = (info.st_dev, info.st_ino)
+        except OSError:
+            key = os.path.realpath(path)
         if key in read:
             raise TwinError(f"{option} names {path}, the input file of {read[key]}; writing it would overwrite "
                             "the input: choose another file")
@@ -176,11 +203,22 @@ def condition_inputs(args: argparse.Namespace) -> dict[str, Path | None]:
 def check_output_path(path: Path) -> None:
     """Refuse, before anything runs, an output path that cannot be written (raises TwinError).
 
-    Missing parent directories are fine (they are created); the file itself is opened once for
-    writing, without truncating what is there, and removed again if it did not exist.
+    Missing parent directories are fine (they are created). A symbolic link is refused, dangling or
+    not: an output is never written through a link (name the link's target to write there). So is
+    anything else that is not a regular file (a directory, a pipe, a device) but /dev/null. The file
+    itself is opened once for writing, without truncating what is there, and removed again if it
+    did not exist.
     """
-    if path.is_dir():
-        raise TwinError(f"{path}: is a directory, not a file")
+    if path.is_symlink():
+        target = os.readlink(path)
+        state = "a symbolic link" if path.exists() else "a dangling symbolic link"
+        raise TwinError(f"{path}: is {state} (to {target}); outputs are never written through a link: "
+                        "name the file itself")
+    if os.path.realpath(path) == os.devnull:
+        return
+    if path.exists() and not path.is_file():
+        raise TwinError(f"{path}: is {_kind(path.stat().st_mode)}, not a file; an output must be a regular "
+                        "file (or /dev/null)")
     parent = next((p for p in path.parents if p.exists()), Path("."))
     if not parent.is_dir():
         raise TwinError(f"{path}: {parent} is not a directory")

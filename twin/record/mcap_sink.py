@@ -31,6 +31,7 @@ from foxglove.messages import CompressedImage, Timestamp
 from google.protobuf import descriptor_pb2
 
 from twin.record.derived import DerivedSignals
+from twin.record.staging import StagedFile
 from twin.sim.rows import Sink
 
 PACKAGE = "feed_drive"
@@ -159,13 +160,15 @@ class McapSink(Sink):
     also after a failure or an interrupt, so it always has its summary.
 
     Args:
-        path: the MCAP file (overwritten).
+        path: the MCAP file (written under a temporary name and moved over ``path`` when finished:
+            twin.record.staging).
         derived: the run's derived signals (cumulative energy, contour error), shared with its other recorders.
         params_text: the parameter file's text, stored as metadata.
     """
 
     def __init__(self, path: str | Path, derived: DerivedSignals, params_text: str = ""):
         self.path = Path(path)
+        self.file = StagedFile(self.path)
         self.derived, self.params_text = derived, params_text
         self.axes = derived.axes
         self._writer = None
@@ -182,7 +185,7 @@ class McapSink(Sink):
         # LZ4 chunks: cheaper than the default zstd at this message rate (41 vs 74 ms of CPU per
         # 40k messages, measured here); Foxglove reads both
         options = foxglove.mcap.MCAPWriteOptions(compression=foxglove.mcap.MCAPCompression.Lz4)
-        self._writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self._context,
+        self._writer = foxglove.open_mcap(self.file.temp, allow_overwrite=True, context=self._context,
                                           writer_options=options)
 
         def channel(topic: str, message: str) -> foxglove.Channel:
@@ -234,6 +237,16 @@ class McapSink(Sink):
     def close(self, status: str) -> None:
         if self._writer is None:
             return
-        self._writer.write_metadata("status", {"status": status})
-        self._writer.close()
+        writer, self._writer = self._writer, None
+        try:
+            writer.write_metadata("status", {"status": status})
+            writer.close()
+        except BaseException:
+            self.file.discard()
+            raise
+        self.file.commit()
+
+    def discard(self) -> None:
+        """The file failed during the run: remove what was written of it."""
         self._writer = None
+        self.file.discard()

@@ -23,6 +23,7 @@ from twin.record.mcap_sink import McapSink
 from twin.record.options import RecordingOptions
 from twin.record.render import FrameSink
 from twin.record.rerun_sink import APPLICATION_ID, RerunSink, default_blueprint
+from twin.record.staging import StagedFile
 from twin.sim.loop import CONTROL_PERIOD_S
 from twin.sim.rows import Sink
 from twin.sim.simulation import Setup
@@ -74,8 +75,9 @@ class Recorders:
         derived = DerivedSignals({p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)   # once per block
         consumers: list[Sink] = []
         if options.rerun:
-            self.rec = self._rerun_stream(options, default_blueprint(derived.axes, controller_signals))
-            consumers.append(RerunSink(self.rec, setup.plant.model, setup.trajectory, derived))
+            rrd = StagedFile(options.rrd) if options.rrd else None
+            self.rec = self._rerun_stream(options, default_blueprint(derived.axes, controller_signals), rrd)
+            consumers.append(RerunSink(self.rec, setup.plant.model, setup.trajectory, derived, rrd))
         if options.mcap:
             consumers.append(McapSink(options.mcap, derived, params_text))
         self.frames = FrameSink(setup.plant.path, consumers, options.frame_hz) if consumers and options.render else None
@@ -83,12 +85,12 @@ class Recorders:
         self.sinks: list[Sink] = [*([self.frames] if self.frames else []), *consumers,
                                   *([RealtimePacer()] if options.realtime else [])]
 
-    def _rerun_stream(self, options: RecordingOptions, blueprint) -> rr.RecordingStream:
+    def _rerun_stream(self, options: RecordingOptions, blueprint, rrd: StagedFile | None) -> rr.RecordingStream:
         rec = rr.RecordingStream(APPLICATION_ID)
         sinks = []
-        if options.rrd:
-            options.rrd.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(str(options.rrd)))
+        if rrd is not None:
+            rrd.final.parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(rrd.temp)))
         if options.serve:
             server = rr.GrpcServerSink(bind_ip=options.bind, port=options.grpc_port)
             sinks.append(server)

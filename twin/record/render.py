@@ -121,7 +121,7 @@ class FrameSink(Sink):
         """Rows are not rendered; frames come from the snapshots."""
 
     def write_snapshots(self, times_s: np.ndarray, qpos: np.ndarray) -> None:
-        if self._worker is None or self.error is not None:
+        if self._worker is None or self.error is not None or self._worker_died():
             return
         chosen = [k for k in range(len(times_s)) if (self._count + k) % self.every == 0]
         self._count += len(times_s)
@@ -134,8 +134,10 @@ class FrameSink(Sink):
         Returns whether the worker has finished."""
         while True:
             try:
-                times, payload = self._results.get(timeout=60.0) if block else self._results.get_nowait()
+                times, payload = self._results.get(timeout=0.5) if block else self._results.get_nowait()
             except queue.Empty:
+                if block and not self._worker_died():
+                    continue
                 return False
             if times == _DONE:
                 return True
@@ -146,6 +148,16 @@ class FrameSink(Sink):
             self.frames += len(times)
             for consumer in self.consumers:
                 consumer.write_frames(times, payload)
+
+    def _worker_died(self) -> bool:
+        """Whether the render worker is gone (killed, out of memory); then say so once: the run and its
+        recordings go on without frames. Checked every block, so noticed within a fraction of a second."""
+        if self._worker.is_alive():
+            return False
+        if self.error is None:
+            self.error = f"the render worker died (exit status {self._worker.exitcode})"
+            self._warn(f"no more camera frames: {self.error}; the run goes on without them")
+        return True
 
     def close(self, status: str) -> None:
         """Wait for the frames still being rendered; the consumers are closed after this sink."""

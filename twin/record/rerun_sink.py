@@ -28,6 +28,7 @@ import rerun.blueprint as rrb
 
 from twin.record.derived import DerivedSignals
 from twin.record.scene import Kinematics, moving_bodies, visual_geoms
+from twin.record.staging import StagedFile
 from twin.reference.trajectory import Trajectory
 from twin.sim.rows import Sink
 
@@ -125,11 +126,14 @@ class RerunSink(Sink):
         model: the compiled model (for the 3D twin).
         trajectory: the reference (for the static X-Y reference path).
         derived: the run's derived signals (cumulative energy, contour error), shared with its other recorders.
+        file: the .rrd file the stream writes (moved into place when the recording is finished), or None.
     """
 
     def __init__(self, rec: rr.RecordingStream, model: mujoco.MjModel, trajectory: Trajectory,
-                 derived: DerivedSignals):
+                 derived: DerivedSignals, file: StagedFile | None = None):
         self.rec, self.model, self.trajectory = rec, model, trajectory
+        self.file = file
+        self.path = file.final if file is not None else None
         self.derived = derived
         self.axes = derived.axes
         self._kinematics = Kinematics(model, moving_bodies(model), tool_site="tool")
@@ -186,5 +190,16 @@ class RerunSink(Sink):
                               columns=rr.EncodedImage.columns(blob=jpegs, media_type=["image/jpeg"] * len(jpegs)))
 
     def close(self, status: str) -> None:
-        self.rec.log("run/status", rr.TextDocument(status), static=True)
-        self.rec.flush(timeout_sec=10.0)     # a viewer that went away must not hang the run
+        try:
+            self.rec.log("run/status", rr.TextDocument(status), static=True)
+            self.rec.flush(timeout_sec=10.0)     # a viewer that went away must not hang the run
+        except BaseException:
+            self.discard()
+            raise
+        if self.file is not None:
+            self.file.commit()
+
+    def discard(self) -> None:
+        """The file failed during the run: remove what was written of it."""
+        if self.file is not None:
+            self.file.discard()

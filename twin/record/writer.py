@@ -29,6 +29,7 @@ import signal
 import numpy as np
 
 from twin.record.options import RecordingOptions
+from twin.record.staging import discard_staged, disk_full
 from twin.sim.rows import Sink
 
 _POLL_S = 0.5
@@ -58,9 +59,9 @@ def _writer(setup, options: RecordingOptions, controller_signals, params_text: s
 def _serve(setup, options: RecordingOptions, controller_signals, params_text: str, tasks: multiprocessing.Queue,
            errors: list[str]) -> None:
     parent = os.getppid()
-    # The writer reports what fails itself, once: no Rerun warnings ("dropping data"), and none of
+    # The writer reports what fails itself, once: no Rerun errors or warnings (raw Rust log lines), and none of
     # the Foxglove SDK's errors, which a failed MCAP file repeats for every message logged after it.
-    os.environ.setdefault("RUST_LOG", "error")
+    os.environ["RUST_LOG"] = "off"
     import foxglove
     foxglove.set_log_level("CRITICAL")
 
@@ -84,17 +85,31 @@ def _serve(setup, options: RecordingOptions, controller_signals, params_text: st
             try:
                 getattr(sink, kind)(*args)
             except WRITE_ERRORS as exc:
-                errors.append(f"recording {_name(sink)}: {_reason(exc)}; the recording stops there")
+                errors.append(f"recording {_name(sink)}: {_reason(exc, sink)}; the recording stops there and "
+                              "its file is removed")
                 sinks.remove(sink)
+                _discard(sink)
                 failed.append(sink)     # not closed: its file cannot be finished, and closing would fail again
     for sink in sinks:
         try:
             sink.close(status)
         except WRITE_ERRORS as exc:
-            errors.append(f"recording {_name(sink)}: {_reason(exc)} while finishing the file")
+            errors.append(f"recording {_name(sink)}: {_reason(exc, sink)} while finishing the file; the file is "
+                          "removed")
             failed.append(sink)
     if recorders is not None:
-        recorders.close()
+        try:
+            recorders.close()
+        except WRITE_ERRORS as exc:     # the files are finished (or removed) already: only the stream failed
+            if not failed:
+                errors.append(f"recording: {_reason(exc)} while closing the Rerun stream")
+
+
+def _discard(sink: Sink) -> None:
+    """Remove the file of a recorder that failed (a frame sink has none)."""
+    discard = getattr(sink, "discard", None)
+    if discard is not None:
+        discard()
 
 
 WRITE_ERRORS = (OSError, RuntimeError)
@@ -127,8 +142,14 @@ def _name(sink: Sink) -> str:
     return str(getattr(sink, "path", None) or type(sink).__name__)
 
 
-def _reason(exc: BaseException) -> str:
-    return " ".join(str(getattr(exc, "strerror", None) or exc).split()) or type(exc).__name__
+def _reason(exc: BaseException, sink: Sink | None = None) -> str:
+    """The cause in words; Rerun's and Foxglove's errors often hide a full disk, so say so when it is."""
+    reason = " ".join(str(getattr(exc, "strerror", None) or exc).split()) or type(exc).__name__
+    file = getattr(sink, "file", None)
+    if file is not None and getattr(exc, "strerror", None) is None and (file.disk_was_full
+                                                                        or disk_full(file.final.parent)):
+        reason = f"no space left on the disk ({reason})"
+    return reason
 
 
 class RecorderProcess(Sink):
@@ -157,35 +178,70 @@ class RecorderProcess(Sink):
         gc.unfreeze()
         self.sinks = [self]
         self.errors: list[str] = []
+        self._files = (options.rrd, options.mcap)
         self._closed = False
 
     def open(self, columns, info) -> None:
         super().open(columns, info)
-        self._tasks.put(("open", tuple(columns), info))
+        self._send("open", tuple(columns), info)
 
     def write(self, block: np.ndarray) -> None:
-        self._tasks.put(("write", block.copy()))      # the loop reuses its block; the queue pickles later
+        self._send("write", block.copy())      # the loop reuses its block; the queue pickles later
 
     def write_snapshots(self, times_s: np.ndarray, qpos: np.ndarray) -> None:
-        self._tasks.put(("write_snapshots", times_s, qpos))
+        self._send("write_snapshots", times_s, qpos)
+
+    def _send(self, *task) -> None:
+        """Queue a call for the writer, if it still lives: a writer that died (killed, out of memory) is
+        noticed at the next block (a simulated second, a fraction of a second of wall clock), its
+        unfinished files removed, and the run goes on without them."""
+        if self.errors:
+            return
+        if self._lost():
+            return
+        self._tasks.put(task)
+
+    def _lost(self) -> bool:
+        """Whether the writer is gone or stopped; then say so once and remove its unfinished files."""
+        if self._process.is_alive() and not _stopped(self._process.pid):
+            return False
+        if self._process.is_alive():        # stopped (SIGSTOP, a debugger): it would never finish
+            self._process.kill()
+            how = "was stopped (SIGSTOP)"
+        else:
+            code = self._process.exitcode
+            how = f"died ({f'signal {-code}' if code is not None and code < 0 else f'exit status {code}'})"
+        self._process.join()
+        discard_staged(self._files, self._process.pid)
+        names = " and ".join(str(f) for f in self._files if f is not None)
+        self.errors = [f"recording: the writer process {how} during the run; {names} not written"]
+        return True
 
     def close(self, status: str = "interrupted") -> None:
         """Send the status and wait until the writer has finished every file (again: nothing)."""
         if self._closed:
             return
         self._closed = True
-        self._tasks.put(("close", status))
-        while True:
-            try:
-                self.errors = self._replies.get(timeout=_POLL_S)
-                break
-            except queue.Empty:
-                if not self._process.is_alive():
-                    self.errors = [f"recording: the writer process ended (exit status {self._process.exitcode}) "
-                                   "before finishing the recordings"]
+        if not self.errors and not self._lost():
+            self._tasks.put(("close", status))
+            while True:
+                try:
+                    self.errors = self._replies.get(timeout=_POLL_S)
                     break
+                except queue.Empty:
+                    if self._lost():
+                        break
         self._tasks.cancel_join_thread()   # what the writer did not read is not needed: never wait on it at exit
         self._process.join()
+
+
+def _stopped(pid: int) -> bool:
+    """Whether the process ``pid`` is stopped (Linux: its state in /proc; elsewhere never known)."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            return fh.read().rsplit(b")", 1)[1].split()[0] in (b"T", b"t")
+    except (OSError, IndexError):
+        return False
 
 
 def open_recorders(setup, options: RecordingOptions, controller_signals, params_text: str = ""):

@@ -178,7 +178,7 @@ class Cluster:
                     finished = wait(list(pending), timeout=POLL_S, return_when="FIRST_COMPLETED").done
                 except TimeoutError:
                     finished = set()
-                except CancelledError:          # distributed cancels every future when its scheduler is lost
+                except (CancelledError, OSError):   # distributed cancels every future when its scheduler is lost
                     raise self._lost(len(futures) - len(pending), len(futures)) from None
                 if self.client.status != "running":
                     raise self._lost(len(futures) - len(pending), len(futures))
@@ -192,6 +192,11 @@ class Cluster:
                     except KilledWorker:
                         raise ClusterError(f"--dask {self.address}: a task was on every worker that died under it "
                                            "(distributed.scheduler.allowed-failures)") from None
+                    except (CancelledError, OSError):
+                        if future.status == "error":    # the task's own error
+                            raise
+                        # the scheduler went while its result came back (a CommClosedError is an OSError)
+                        raise self._lost(len(futures) - len(pending) - 1, len(futures)) from None
                     yield futures[future], result
         finally:
             if pending and self.client.status == "running":

@@ -512,3 +512,31 @@ def test_outputs_are_written_with_the_users_umask(tmp_path, umask):
                           cwd=REPO, capture_output=True, text=True, timeout=120, preexec_fn=lambda: os.umask(umask))
     assert proc.returncode == 0, proc.stderr
     assert {p.name: oct(p.stat().st_mode & 0o777) for p in outputs} == {p.name: oct(0o666 & ~umask) for p in outputs}
+
+
+COMMANDS = {"run": ["--duration", "0.3", "--no-render"],
+            "sweep": ["--vary", "mass=0.9,1.1", "--duration", "0.05"],
+            "reproduce": ["--duration", "0.05", "--seeds", "1", "--no-progress"],
+            "frf": ["--help"], "identify": ["--help"], "calibrate": ["--help"]}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", list(COMMANDS))
+@pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_while_a_command_starts_is_one_line(tmp_path, command, sig, status):
+    """A signal at any moment of the start (the imports, the parsing, the loading): exit 130 or 143
+    and one line, never a traceback, a death by the signal or a lost signal (exit 0). The moments
+    are spread over the first second, after Python's own start (about 20 ms, before any line of
+    the twin runs: docs/reliability.md)."""
+    for delay_s in (0.05, 0.15, 0.3, 0.5, 0.8):
+        proc = subprocess.Popen([sys.executable, "-m", f"twin.{command}", *COMMANDS[command]], cwd=tmp_path,
+                                env={**os.environ, "PYTHONPATH": str(REPO)}, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, text=True)
+        time.sleep(delay_s)
+        proc.send_signal(sig)
+        _, stderr = proc.communicate(timeout=120)
+        if proc.returncode == 0 and command in ("frf", "identify", "calibrate"):
+            continue                        # --help finished before the signal came
+        assert proc.returncode == status, (delay_s, stderr)
+        lines = [line for line in stderr.splitlines() if not line.startswith(f"{command}: ")]   # progress
+        assert len(lines) == 1 and "interrupted by" in lines[0] and "Traceback" not in stderr, (delay_s, stderr)

@@ -2,6 +2,11 @@
 
 import sys
 
+if sys.argv[:1] == ["-m"]:     # `python -m twin.<command>` is locating its module: a command starts
+    from twin.startup import end_on_signals
+
+    end_on_signals()           # before the imports below (half a second): a Ctrl-C there is one line
+
 from twin.record.gl import choose_backend
 
 choose_backend()   # before anything imports mujoco

@@ -60,6 +60,7 @@ from twin.sim.parallel import worker_pool
 from twin.sim.params import load_params
 from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig, compile_ahead, prepare, run
+from twin.startup import run_command
 
 TARGETS_DIR = Path(__file__).resolve().parent / "targets"
 """The shipped target files: the ASMC rows of Tables 4 and 5."""
@@ -185,6 +186,8 @@ class Objective:
         values = []
         for k, point in enumerate(points):
             reports = [runs[seed][k] for seed in range(t.seeds)]
+            for report in reports:
+                report.raise_if_interrupted()        # run in this process, the run took the signal
             failed = next((report.status for report in reports if not report.ok), None)
             metrics = None if failed else {
                 f"{axis}.{metric}": float(np.mean([report.metric(metric, axis) for report in reports]))
@@ -342,4 +345,4 @@ def _calibrate_and_write(args: argparse.Namespace) -> int:
     return 0
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_command(main)

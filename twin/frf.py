@@ -58,6 +58,7 @@ from twin.cli import (
 )
 from twin.errors import ParameterError, SimulationError, TwinError
 from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S, DEFAULT_MODEL, FeedDrive
+from twin.startup import run_command
 
 DEFAULT_AMPLITUDE_A = 1.5
 """Peak current of the multisine [A] (a sixth of the shipped model's limit)."""
@@ -626,4 +627,4 @@ def _measure_and_write(prog: str, args: argparse.Namespace) -> int:
     return 0
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_command(main)

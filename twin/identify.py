@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import math
-import sys
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -50,6 +49,7 @@ from twin.plant.feed_drive import AXES, DEFAULT_MODEL, FeedDrive
 from twin.plant.model_edit import check_fitted, fitted_xml
 from twin.reference.trajectory import check_times, parse_csv_rows
 from twin.sim.params import load_params
+from twin.startup import run_command
 
 MOVING_SPEED_M_S = 2e-3
 """Samples slower than this are left out of the fit (sticking, the instants of reversal)."""
@@ -390,4 +390,4 @@ def _identify_and_write(args: argparse.Namespace) -> int:
     return 0
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_command(main)

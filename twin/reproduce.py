@@ -37,6 +37,7 @@ from twin.paper.markdown import write_report
 from twin.paper.report import PAPER_TRIALS, draw_figures, results_text
 from twin.plant.feed_drive import DEFAULT_MODEL
 from twin.sim.cluster import add_dask_option
+from twin.startup import run_command
 
 DEFAULT_OUT = Path("reproduction")
 """Where the report goes by default: a folder of the working directory, never the installed package."""
@@ -95,4 +96,4 @@ def _reproduce(args: argparse.Namespace, argv: list[str] | None) -> int:
     return 0
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_command(main)

@@ -11,7 +11,7 @@ import argparse
 import errno
 import ipaddress
 import math
-import os
+import signal
 import socket
 import sys
 import time
@@ -41,6 +41,7 @@ from twin.record.render import DEFAULT_FRAME_HZ
 from twin.record.writer import open_recorders
 from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig, Setup, build_controller, prepare, run
+from twin.startup import run_command
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -236,6 +237,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_RUN_FAILED
     if options.serve:
         print("serving the recording; Ctrl-C to stop", flush=True)
+        signal.signal(signal.SIGINT, signal.default_int_handler)    # Ctrl-C ends the serving: a normal end
         try:
             while True:          # short sleeps: a signal delivered to one of Rerun's threads still
                 time.sleep(0.2)  # reaches the main thread's handler at the next wake-up
@@ -245,8 +247,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except BrokenPipeError:     # `python -m twin.run | head`: the reader left, nothing is wrong
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        sys.exit(0)
+    run_command(main)

@@ -51,6 +51,7 @@ from twin.sim.batch import check_variants, run_chunk
 from twin.sim.cluster import Cluster, add_dask_option
 from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig
+from twin.startup import run_command
 
 AXIS_METRICS = ("max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
                 "table_mean_abs_error_m", "input_std_N", "max_abs_current_A")
@@ -392,4 +393,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_command(main)

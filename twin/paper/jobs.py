@@ -87,6 +87,7 @@ def run_job(job: Job) -> tuple[dict, dict[str, np.ndarray]]:
     """Run ``job`` (in a worker process): its metrics JSON and its decimated series."""
     sink = MemorySink()
     outcome = run(prepare(job.config), [sink])
+    outcome.raise_if_interrupted()
     if outcome.status not in ("ok", "saturated"):       # a saturated run ran to its end: the report says so
         raise SimulationError(f"{' '.join(map(str, job.key))}: {outcome.message}")
     report = outcome.to_json()  # the paper's tables read the metrics JSON, as a user's would

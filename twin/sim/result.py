@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from twin.errors import Terminated
 from twin.plant.feed_drive import CONTROL_PERIOD_S
 
 
@@ -79,6 +80,13 @@ class RunReport:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    def raise_if_interrupted(self) -> None:
+        """Raise the signal that interrupted this run (KeyboardInterrupt, or Terminated for SIGTERM), for
+        callers that run a simulation as one step of their own work: the loop takes the signal to end
+        the run cleanly, and the caller must not carry on as if nothing had happened."""
+        if self.status == "interrupted":
+            raise Terminated() if self.signal == "SIGTERM" else KeyboardInterrupt()
 
     @property
     def simulated_s(self) -> float:

@@ -277,6 +277,7 @@ def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None 
 
 def _report(config: RunConfig) -> RunReport:
     report = run(prepare(config))
+    report.raise_if_interrupted()
     if not report.ok:
         raise SimulationError(f"{config.controller}: {report.message}")
     return report
@@ -288,7 +289,7 @@ def compile_ahead(configs: Sequence[RunConfig]) -> None:
     each compiling it, and each announcing it."""
     for name in dict.fromkeys(c.controller for c in configs):
         config = next(c for c in configs if c.controller == name)
-        run(prepare(dataclasses.replace(config, duration_s=CONTROL_PERIOD_S, variation=())))
+        run(prepare(dataclasses.replace(config, duration_s=CONTROL_PERIOD_S, variation=()))).raise_if_interrupted()
 
 
 def run_many(configs: Sequence[RunConfig], processes: int | None = None) -> list[RunReport]:

@@ -417,27 +417,29 @@ def test_two_runs_writing_one_file_leave_one_whole_recording(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("victim", ["writer", "render worker"])
-def test_a_killed_writer_or_render_worker_is_noticed_at_once(tmp_path, victim):
-    """SIGKILL to the recording's writer process (or its render worker): the run goes on to its end;
-    a lost writer's files are removed, with one line and exit 1; a lost render worker costs the frames
-    after it, with one warning line."""
+@pytest.mark.parametrize(("victim", "sig"), [("writer", signal.SIGKILL), ("render worker", signal.SIGKILL),
+                                             ("writer", signal.SIGSTOP), ("render worker", signal.SIGSTOP)])
+def test_a_killed_or_stopped_writer_or_render_worker_is_noticed_at_once(tmp_path, victim, sig):
+    """SIGKILL or SIGSTOP to the recording's writer process (or its render worker): the run goes on to
+    its end; a lost writer's files are removed, with one line and exit 1; a lost render worker costs
+    the frames after it, with one warning line. Nothing waits on the lost process."""
     rrd, mcap_path, metrics = tmp_path / "run.rrd", tmp_path / "run.mcap", tmp_path / "m.json"
     proc = subprocess.Popen([sys.executable, "-m", "twin.run", "--duration", "60", "--rrd", str(rrd), "--mcap",
                              str(mcap_path), "--metrics-json", str(metrics)], cwd=REPO,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     target = _descendant(proc.pid, depth=1 if victim == "writer" else 2)
-    os.kill(target, signal.SIGKILL)
+    os.kill(target, sig)
     killed = time.monotonic()
     _, stderr = proc.communicate(timeout=300)
     assert json.loads(metrics.read_text())["status"] == "ok"
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in stderr, stderr
     if victim == "writer":
-        assert proc.returncode == 1 and "writer process died (signal 9)" in lines[0]
+        how = "died (signal 9)" if sig == signal.SIGKILL else "was stopped"
+        assert proc.returncode == 1 and f"writer process {how}" in lines[0]
         assert sorted(p.name for p in tmp_path.iterdir()) == ["m.json"]
     else:
-        assert proc.returncode == 0 and "render worker died" in lines[0]
+        assert proc.returncode == 0 and "render worker" in lines[0] and "no more camera frames" in lines[0]
         from mcap.reader import make_reader
         with mcap_path.open("rb") as fh:
             assert make_reader(fh).get_summary().statistics.message_count > 0

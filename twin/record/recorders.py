@@ -6,8 +6,6 @@ Importing this module imports Rerun and the Foxglove SDK; a run without recordin
 from __future__ import annotations
 
 import atexit
-import ctypes
-import signal
 import socket
 import subprocess
 import sys
@@ -18,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from twin.record.children import die_with_parent
 from twin.record.derived import DerivedSignals
 from twin.record.mcap_sink import McapSink
 from twin.record.options import RecordingOptions
@@ -129,7 +128,7 @@ def _serve_web_viewer(bind: str, port: int, grpc_uri: str) -> subprocess.Popen:
     until this process ends, and dies with it (Linux: the parent-death signal)."""
     command = [_rerun_executable(), "--serve-web", "--bind", bind, "--web-viewer-port", str(port), grpc_uri]
     viewer = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                              preexec_fn=_die_with_parent if sys.platform == "linux" else None)
+                              preexec_fn=die_with_parent if sys.platform == "linux" else None)
     atexit.register(_stop, viewer)
     deadline = time.monotonic() + WEB_VIEWER_START_S
     while time.monotonic() < deadline:
@@ -162,14 +161,6 @@ def _url_host(bind: str, connect: bool = False) -> str:
     if bind in ("0.0.0.0", "::", ""):
         return "127.0.0.1" if connect else socket.gethostname()
     return f"[{bind}]" if ":" in bind and not connect else bind
-
-
-_PRCTL = ctypes.CDLL(None).prctl if sys.platform == "linux" else None
-"""libc's prctl, looked up here: the child calls it between fork and exec, where it must not load anything."""
-
-
-def _die_with_parent() -> None:
-    _PRCTL(1, int(signal.SIGTERM))     # PR_SET_PDEATHSIG: no viewer outlives its run
 
 
 def _stop(viewer: subprocess.Popen) -> None:

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from twin.plant.feed_drive import CONTROL_PERIOD_S
+from twin.record.children import die_with_parent, lost
 from twin.sim.loop import SNAPSHOT_EVERY_STEPS
 from twin.sim.rows import Sink
 
@@ -48,6 +49,8 @@ def _render_worker(model_path: str, width: int, height: int, camera: str, qualit
                    tasks: multiprocessing.Queue, results: multiprocessing.Queue) -> None:
     """Worker process: render (times, qpos) tasks until None, answer (times, jpegs) per task."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)    # the parent decides when to stop; finish the queue
+    die_with_parent(signal.SIGKILL)                 # but a parent killed outright leaves no orphan behind
+    tasks._writer.close()   # only the parent sends tasks: its death then ends a read in EOF, not a wait
     os.environ.setdefault("LP_NUM_THREADS", "1")     # one core for the rasterizer, the other simulates
     try:
         import mujoco
@@ -116,6 +119,7 @@ class FrameSink(Sink):
         gc.freeze()   # the child's garbage collector then leaves the inherited objects' pages shared
         self._worker.start()
         gc.unfreeze()
+        self._results._writer.close()   # only the worker answers: its death ends a half-read answer in EOF
 
     def write(self, block: np.ndarray) -> None:
         """Rows are not rendered; frames come from the snapshots."""
@@ -135,6 +139,9 @@ class FrameSink(Sink):
         while True:
             try:
                 times, payload = self._results.get(timeout=0.5) if block else self._results.get_nowait()
+            except (EOFError, OSError):     # the worker died in the middle of an answer
+                self._worker_died()
+                return False
             except queue.Empty:
                 if block and not self._worker_died():
                     continue
@@ -151,11 +158,13 @@ class FrameSink(Sink):
 
     def _worker_died(self) -> bool:
         """Whether the render worker is gone (killed, out of memory); then say so once: the run and its
-        recordings go on without frames. Checked every block, so noticed within a fraction of a second."""
-        if self._worker.is_alive():
+        recordings go on without frames. Checked every block, so noticed within a fraction of a second
+        (twin.record.children)."""
+        how = lost(self._worker)
+        if how is None:
             return False
         if self.error is None:
-            self.error = f"the render worker died (exit status {self._worker.exitcode})"
+            self.error = f"the render worker {how}"
             self._warn(f"no more camera frames: {self.error}; the run goes on without them")
         return True
 

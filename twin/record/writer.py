@@ -28,6 +28,7 @@ import signal
 
 import numpy as np
 
+from twin.record.children import lost
 from twin.record.options import RecordingOptions
 from twin.record.staging import discard_staged, disk_full
 from twin.sim.rows import Sink
@@ -203,14 +204,9 @@ class RecorderProcess(Sink):
 
     def _lost(self) -> bool:
         """Whether the writer is gone or stopped; then say so once and remove its unfinished files."""
-        if self._process.is_alive() and not _stopped(self._process.pid):
+        how = lost(self._process)
+        if how is None:
             return False
-        if self._process.is_alive():        # stopped (SIGSTOP, a debugger): it would never finish
-            self._process.kill()
-            how = "was stopped (SIGSTOP)"
-        else:
-            code = self._process.exitcode
-            how = f"died ({f'signal {-code}' if code is not None and code < 0 else f'exit status {code}'})"
         self._process.join()
         discard_staged(self._files, self._process.pid)
         names = " and ".join(str(f) for f in self._files if f is not None)
@@ -233,15 +229,6 @@ class RecorderProcess(Sink):
                         break
         self._tasks.cancel_join_thread()   # what the writer did not read is not needed: never wait on it at exit
         self._process.join()
-
-
-def _stopped(pid: int) -> bool:
-    """Whether the process ``pid`` is stopped (Linux: its state in /proc; elsewhere never known)."""
-    try:
-        with open(f"/proc/{pid}/stat", "rb") as fh:
-            return fh.read().rsplit(b")", 1)[1].split()[0] in (b"T", b"t")
-    except (OSError, IndexError):
-        return False
 
 
 def open_recorders(setup, options: RecordingOptions, controller_signals, params_text: str = ""):

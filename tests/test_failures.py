@@ -542,3 +542,19 @@ def test_a_signal_while_a_command_starts_is_one_line(tmp_path, command, sig, sta
         assert proc.returncode == status, (delay_s, stderr)
         lines = [line for line in stderr.splitlines() if not line.startswith(f"{command}: ")]   # progress
         assert len(lines) == 1 and "interrupted by" in lines[0] and "Traceback" not in stderr, (delay_s, stderr)
+
+
+@pytest.mark.slow
+def test_a_sigterm_while_a_large_csv_loads_ends_the_command_within_a_second(tmp_path):
+    path = tmp_path / "large.csv"
+    t = np.arange(400_000) * 2e-4
+    x = 1e-3 * np.sin(t)
+    np.savetxt(path, np.c_[t, x, -x], delimiter=",", header="t,x1,x2", comments="", fmt="%.9g")
+    proc = subprocess.Popen([sys.executable, "-m", "twin.run", "--trajectory", str(path), "--duration", "0.01"],
+                            cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.5)                         # imported, and reading or fitting the file (about 3 s)
+    proc.send_signal(signal.SIGTERM)
+    sent = time.monotonic()
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and len(stderr.splitlines()) == 1 and "SIGTERM" in stderr, stderr
+    assert time.monotonic() - sent < 1.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 from helpers import params_variant
 
@@ -58,12 +60,34 @@ def test_bad_files_name_the_key(tmp_path, old, new, message):
     assert str(path) in str(info.value) and "\n" not in str(info.value)
 
 
-def test_missing_key_and_file(tmp_path):
+def test_a_key_left_out_comes_from_the_shipped_file(tmp_path):
     path = params_variant(tmp_path, "Kmu = 124.76", "")
-    with pytest.raises(ParameterError, match=r"\[plant.x1\] missing key 'Kmu'"):
-        load_params(path)
+    assert load_params(path) == load_params()
     with pytest.raises(ParameterError, match="cannot read parameter file"):
         load_params(tmp_path / "absent.toml")
+
+
+def test_a_file_of_only_the_changed_keys_is_layered_on_the_shipped_one(tmp_path):
+    path = tmp_path / "mine.toml"
+    path.write_text("[smc]\nkbar = 5000.0\n\n[preset.sim.x2]\nlambda = 1500.0\n")
+    mine, shipped = load_params(path), load_params()
+    assert mine.smc.kbar == 5000.0 and mine.presets["sim"]["x2"].lam == 1500.0
+    assert mine.presets["sim"]["x1"] == shipped.presets["sim"]["x1"] and mine.plant == shipped.plant
+    assert dataclasses.replace(mine.smc, kbar=shipped.smc.kbar) == shipped.smc
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("[smc]\nkbr = 1.0\n", r"\[smc\] unknown key 'kbr'"),
+    ("[smc]\nkbar = -1.0\n", r"\[smc\] kbar must be positive"),
+    ("smc = 3\n", r"\[smc\] must be a table"),
+    ("[preset.mine.x1]\nlambda = 1.0\n", r"missing section \[preset.mine.x2\]"),
+])
+def test_a_layered_file_is_checked_key_by_key_and_named(tmp_path, text, message):
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    with pytest.raises(ParameterError, match=message) as info:
+        load_params(path)
+    assert str(info.value).startswith(str(path))
 
 
 def test_a_copy_with_an_edit_takes_effect(tmp_path):

@@ -118,7 +118,8 @@ def add_condition_arguments(p: argparse.ArgumentParser) -> None:
                         "(default: the profile's, 0)")
     p.add_argument("--seed", type=seed, default=0, metavar="N", help="seed of every random source (default: 0)")
     p.add_argument("--params", type=Path, default=None, metavar="FILE",
-                   help="controller parameter file (default: the shipped control/params.toml)")
+                   help="controller parameters: a TOML file of the keys you change, layered on the shipped "
+                        "control/params.toml (default: the shipped file)")
 
 
 def condition_fields(args: argparse.Namespace) -> dict:

@@ -47,6 +47,26 @@ def _table(table: Any, where: str, source: str) -> dict:
     return table
 
 
+def _read_toml(path: Path) -> dict:
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror or exc})") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+
+
+def _layered(base: dict, changes: dict) -> dict:
+    """``base`` with ``changes`` on top: tables merge key by key, any other value replaces (a table
+    given as a plain value stays wrong, for the checks to name)."""
+    out = dict(base)
+    for key, value in changes.items():
+        out[key] = _layered(base[key], value) if isinstance(value, dict) and isinstance(base.get(key), dict) \
+            else value
+    return out
+
+
 def _sections(classes: tuple[type, ...], table: Any, where: str, source: str) -> tuple:
     """Build the dataclasses ``classes`` from one TOML table; every key must belong to one of them."""
     table = _table(table, where, source)
@@ -82,20 +102,21 @@ def _per_axis(cls: type, table: Any, where: str, source: str) -> dict:
 def load_params(path: str | Path | None = None) -> ControlParams:
     """Read a parameter file (default: the shipped ``control/params.toml``).
 
+    A user's file holds only the keys it changes: it is layered on the shipped file (its tables
+    merge into the shipped ones, key by key; its values replace theirs), and the result is checked
+    key by key as a whole file would be, with the user's file named in every message. A file that
+    repeats every key (such as control/calibrated/*.toml) simply replaces them all.
+
     Raises:
-        ParameterError: the file is missing, is not TOML, or has an unknown, missing,
-            mistyped or non-positive value; the message names the file and the key.
+        ParameterError: the file is missing, is not TOML, or has an unknown, mistyped or
+            non-positive value (or, in the shipped file, a missing one); the message names the
+            file and the key.
     """
     path = Path(path) if path is not None else DEFAULT_PARAMS_FILE
     source = str(path)
-    try:
-        with path.open("rb") as fh:
-            doc = tomllib.load(fh)
-    except OSError as exc:
-        raise ParameterError(f"{source}: cannot read parameter file ({exc.strerror or exc})") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{source}: not valid TOML: {exc}") from None
-
+    doc = _read_toml(path)
+    if path.resolve() != DEFAULT_PARAMS_FILE.resolve():
+        doc = _layered(_read_toml(DEFAULT_PARAMS_FILE), doc)
     known = ("plant", "cascade", "smc", "preset")
     for key in doc:
         if key not in known:

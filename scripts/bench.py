@@ -127,7 +127,7 @@ def sweep_times(variants: int, duration_s: float, repeat: int, tmp: Path) -> dic
             "b.bind('ctrl')[:] = 0.5\n"
             f"for _ in range({periods}): b.step(nstep={nsub})\n")
     commands = {
-        "twin.sweep": [sys.executable, "-m", "twin.sweep", "--vary", f"mass=0.8:1.2:{variants}", "--duration",
+        "twin.sweep": [sys.executable, "-m", "twin.sweep", "--vary", f"inertia=0.8:1.2:{variants}", "--duration",
                        f"{duration_s:g}", "--threads", "2", "--out", str(tmp / "sweep.csv")],
         "bare batch": [sys.executable, "-c", bare],
     }
@@ -149,7 +149,7 @@ def batch_throughput(controller: str, variants: int, duration_s: float, singles:
     """Simulated control periods per second: single runs in a row, the batch on 1 and 2 threads, and
     the batch's bare physics."""
     factors = np.linspace(0.8, 1.2, variants)
-    configs = [RunConfig(controller=controller, duration_s=duration_s, variation=(("mass", float(f)),))
+    configs = [RunConfig(controller=controller, duration_s=duration_s, variation=(("inertia", float(f)),))
                for f in factors]
     periods = round(duration_s / CONTROL_PERIOD_S)
     start = time.perf_counter()
@@ -287,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
     process_rows = [
         [f"`python -m twin.run --duration {args.process_duration:g} --no-render`", f"{processes['twin.run']:.2f}",
          f"{processes['bare']:.2f}", f"{processes['twin.run'] / processes['bare']:.3f}", f"{TARGETS['process']}"],
-        [f"`python -m twin.sweep --vary mass=0.8:1.2:{args.sweep_variants} --duration {args.sweep_duration:g} "
+        [f"`python -m twin.sweep --vary inertia=0.8:1.2:{args.sweep_variants} --duration {args.sweep_duration:g} "
          "--threads 2`", f"{sweep['twin.sweep']:.2f}", f"{sweep['bare batch']:.2f}",
          f"{sweep['twin.sweep'] / sweep['bare batch']:.3f}", f"{TARGETS['sweep']}"],
     ]

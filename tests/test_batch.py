@@ -14,8 +14,8 @@ from twin.sim.simulation import RunConfig, prepare, run
 
 VARIATIONS = [
     (),
-    (("mass", 0.9),),
-    (("mass", 1.1), ("friction", 1.3)),
+    (("inertia", 0.9),),
+    (("inertia", 1.1), ("friction", 1.3)),
     (("damping", 0.7), ("disturbance_N", 10.0)),
     (("gain.k", 2.0), ("gain.gamma", 0.5)),
 ]
@@ -41,7 +41,7 @@ def test_a_batched_variant_gives_the_metrics_of_its_single_run_bitwise(controlle
 def test_batches_of_a_few_variants_each_still_match_the_single_runs():
     """Each batch re-seeds the noise of the realistic profile, as each single run does."""
     configs = [RunConfig(controller="asmcu", scenario="paper-experiment", duration_s=0.2,
-                         variation=(("mass", m),)) for m in (0.9, 1.0, 1.1)]
+                         variation=(("inertia", m),)) for m in (0.9, 1.0, 1.1)]
     batched = run_batch(configs, nthread=1, batch_size=2)
     assert batched == [_alone(c) for c in configs]
 
@@ -55,7 +55,7 @@ def test_a_diverging_variant_stops_alone_with_the_single_runs_status():
     assert batched == single        # status, periods, message and every metric
 
 
-def test_a_mass_factor_is_the_plant_of_the_mjcf_with_that_mass(tmp_path):
+def test_a_carriage_mass_factor_is_the_plant_of_the_mjcf_with_that_mass(tmp_path):
     """Scaling the carriage masses is what a user gets by editing them in the MJCF."""
     def heavier(root):
         for body in root.iter("body"):
@@ -65,7 +65,7 @@ def test_a_mass_factor_is_the_plant_of_the_mjcf_with_that_mass(tmp_path):
                 inertia = (repr(float(v) * 1.25) for v in inertial.get("diaginertia").split())
                 inertial.set("diaginertia", " ".join(inertia))
     edited = model_variant(tmp_path, heavier)
-    by_factor = _alone(RunConfig(duration_s=0.3, variation=(("mass", 1.25),)))
+    by_factor = _alone(RunConfig(duration_s=0.3, variation=(("carriage_mass", 1.25),)))
     by_file = _alone(RunConfig(duration_s=0.3, model=edited))
     for axis in ("x1", "x2"):
         assert dataclasses.asdict(by_factor.axes[axis]) == pytest.approx(dataclasses.asdict(by_file.axes[axis]),

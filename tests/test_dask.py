@@ -21,9 +21,9 @@ from twin.sim.cluster import _rebased
 from twin.sim.simulation import RunConfig
 
 # the realistic profile: encoder and current noise drawn from each variant's seed
-SWEEP = ("--vary", "mass=0.9:1.1:3", "--vary", "friction=0.5,1.5", "--controller", "asmc", "asmcu",
+SWEEP = ("--vary", "inertia=0.9:1.1:3", "--vary", "friction=0.5,1.5", "--controller", "asmc", "asmcu",
          "--scenario", "paper-experiment", "--duration", "0.05")
-LONG_SWEEP = ("--vary", "mass=0.8:1.2:16", "--duration", "0.4", "--batch-size", "1")
+LONG_SWEEP = ("--vary", "inertia=0.8:1.2:16", "--duration", "0.4", "--batch-size", "1")
 """Long enough (about 16 x 0.2 s on each of two workers) to lose a worker or the scheduler under it."""
 
 
@@ -138,7 +138,7 @@ def test_an_unreachable_scheduler_is_one_line_and_exit_2_within_the_connect_time
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     started = time.monotonic()
-    proc = cli("twin.sweep", "--vary", "mass=1", "--duration", "0.05", "--dask", f"tcp://127.0.0.1:{port}",
+    proc = cli("twin.sweep", "--vary", "inertia=1", "--duration", "0.05", "--dask", f"tcp://127.0.0.1:{port}",
                "--out", str(tmp_path / "s.csv"), timeout=60)
     assert proc.returncode == 2 and time.monotonic() - started < 30
     lines = proc.stderr.strip().splitlines()
@@ -154,7 +154,7 @@ def test_an_unreachable_scheduler_is_one_line_and_exit_2_within_the_connect_time
 ])
 def test_a_bad_dask_address_is_one_line_and_exit_2(tmp_path, capsys, value, needle):
     with pytest.raises(SystemExit) as stop:
-        sweep.main(["--vary", "mass=1", "--dask", value, "--out", str(tmp_path / "s.csv")])
+        sweep.main(["--vary", "inertia=1", "--dask", value, "--out", str(tmp_path / "s.csv")])
     assert stop.value.code == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0]
@@ -165,7 +165,7 @@ def test_without_distributed_dask_names_the_extra(tmp_path, capsys, monkeypatch)
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "distributed" else real(name, *a))
     with pytest.raises(SystemExit) as stop:
-        sweep.main(["--vary", "mass=1", "--dask", "local:2", "--out", str(tmp_path / "s.csv")])
+        sweep.main(["--vary", "inertia=1", "--dask", "local:2", "--out", str(tmp_path / "s.csv")])
     assert stop.value.code == 2
     assert "pip install 'feed-drive-twin[cluster]'" in capsys.readouterr().err
 

@@ -176,7 +176,7 @@ def test_open_loop_run_through_the_cli(tmp_path):
 
 
 def test_sweeps_and_batches_refuse_the_open_loop(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "twin.sweep", "--controller", "open-loop", "--vary", "mass=1",
+    proc = subprocess.run([sys.executable, "-m", "twin.sweep", "--controller", "open-loop", "--vary", "inertia=1",
                            "--out", str(tmp_path / "s.csv")], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "invalid choice: 'open-loop'" in proc.stderr
     with pytest.raises(ParameterError, match="needs an excitation file"):

@@ -517,7 +517,7 @@ def test_outputs_are_written_with_the_users_umask(tmp_path, umask):
 
 
 COMMANDS = {"run": ["--duration", "0.3", "--no-render"],
-            "sweep": ["--vary", "mass=0.9,1.1", "--duration", "0.05"],
+            "sweep": ["--vary", "inertia=0.9,1.1", "--duration", "0.05"],
             "reproduce": ["--duration", "0.05", "--seeds", "1", "--no-progress"],
             "frf": ["--help"], "identify": ["--help"], "calibrate": ["--help"]}
 

@@ -61,7 +61,7 @@ def test_every_kind_of_reproduce_figure_is_written_in_each_format(tmp_path, fmt)
 def test_an_unchanged_vector_figure_is_an_unchanged_file():
     """No creation date and stable ids: regenerating the committed figures changes only what changed."""
     def svg() -> bytes:
-        return sweep_figure(["mass"], True, {"asmcu": [((("mass", 1.0),), 1e-6), ((("mass", 2.0),), 2e-6)]},
+        return sweep_figure(["inertia"], True, {"asmcu": [((("inertia", 1.0),), 1e-6), ((("inertia", 2.0),), 2e-6)]},
                             "max_abs_error_m", "svg")
     assert svg() == svg()
 
@@ -75,11 +75,11 @@ def test_trials_are_markers_not_a_line_joining_them(monkeypatch):
 
 
 def _grid_values(offset: float) -> list:
-    return [((("mass", m), ("friction", f)), (m + f + offset) * 1e-6) for m in (0.8, 1.2) for f in (0.5, 1.0, 1.5)]
+    return [((("inertia", m), ("friction", f)), (m + f + offset) * 1e-6) for m in (0.8, 1.2) for f in (0.5, 1.0, 1.5)]
 
 
 def test_a_sweep_heat_map_shares_one_colour_scale_and_ticks_the_grid_values():
-    fig = draw(["mass", "friction"], True, {"asmc": _grid_values(0.0), "asmcu": _grid_values(10.0)},
+    fig = draw(["inertia", "friction"], True, {"asmc": _grid_values(0.0), "asmcu": _grid_values(10.0)},
                "max_abs_error_m")
     panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
     meshes = [ax.collections[0] for ax in panels]
@@ -88,7 +88,7 @@ def test_a_sweep_heat_map_shares_one_colour_scale_and_ticks_the_grid_values():
     assert (meshes[0].norm.vmin, meshes[0].norm.vmax) == pytest.approx((1.3, 12.7))    # over both panels
     for ax in panels:
         assert list(ax.get_xticks()) == [0.8, 1.2] and list(ax.get_yticks()) == [0.5, 1.0, 1.5]
-        assert ax.get_xlabel() == "mass: factor on the MJCF's carriage mass"
+        assert ax.get_xlabel() == "inertia: factor on the MJCF's masses and inertias (Je)"
     assert panels[1].get_title() == labels.controller("asmcu")
     assert "µm" in fig.axes[2].get_ylabel()
 
@@ -96,10 +96,10 @@ def test_a_sweep_heat_map_shares_one_colour_scale_and_ticks_the_grid_values():
 @pytest.mark.parametrize("fmt", labels.FORMATS)
 def test_a_sweep_figure_is_written_in_each_format(fmt):
     failed = [*_grid_values(0.0)[:-1], (_grid_values(0.0)[-1][0], float("nan"))]    # a failed run: a grey cell
-    check_figure(sweep_figure(["mass", "friction"], True, {"asmc": failed, "asmcu": _grid_values(1.0)},
+    check_figure(sweep_figure(["inertia", "friction"], True, {"asmc": failed, "asmcu": _grid_values(1.0)},
                               "max_abs_error_m", fmt), fmt)
-    monte_carlo = [((("mass", m), ("gain.k", k)), m * k) for m, k in ((0.8, 1.0), (1.1, 2.0), (1.3, 0.5))]
-    check_figure(sweep_figure(["mass", "gain.k"], False, {"asmcu": monte_carlo}, "energy_electrical_J", fmt), fmt)
+    monte_carlo = [((("inertia", m), ("gain.k", k)), m * k) for m, k in ((0.8, 1.0), (1.1, 2.0), (1.3, 0.5))]
+    check_figure(sweep_figure(["inertia", "gain.k"], False, {"asmcu": monte_carlo}, "energy_electrical_J", fmt), fmt)
 
 
 def test_labels_say_what_a_factor_and_a_metric_are():
@@ -136,7 +136,7 @@ def test_reproduce_writes_by_default_into_the_working_directory(tmp_path, monkey
     assert Path(reproduce.__file__).resolve().parents[1] not in args.out.resolve().parents
 
 
-@pytest.mark.parametrize(("command", "args"), [(reproduce, []), (sweep, ["--vary", "mass=1"])],
+@pytest.mark.parametrize(("command", "args"), [(reproduce, []), (sweep, ["--vary", "inertia=1"])],
                          ids=["reproduce", "sweep"])
 def test_an_unknown_figure_format_is_a_one_line_usage_error(command, args, capsys):
     with pytest.raises(SystemExit) as stop:
@@ -166,7 +166,7 @@ def test_a_reduced_reproduction_in_svg_lands_in_the_working_directory_with_its_b
     ([], "s.png", "png"),
 ])
 def test_the_sweep_writes_its_plot_in_the_format_asked(tmp_path, args, plot, fmt):
-    proc = cli("twin.sweep", "--vary", "mass=0.8,1.2", "--vary", "friction=0.5,1.5", "--controller", "asmc", "asmcu",
+    proc = cli("twin.sweep", "--vary", "inertia=0.8,1.2", "--vary", "friction=0.5,1.5", "--controller", "asmc", "asmcu",
                "--duration", "0.05", "--out", "s.csv", *args, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     check_figure((tmp_path / plot).read_bytes(), fmt)
@@ -174,6 +174,6 @@ def test_the_sweep_writes_its_plot_in_the_format_asked(tmp_path, args, plot, fmt
 
 @pytest.mark.slow
 def test_a_plot_name_that_contradicts_the_format_is_refused(tmp_path):
-    proc = cli("twin.sweep", "--vary", "mass=1", "--plot", "x.png", "--format", "svg", cwd=tmp_path)
+    proc = cli("twin.sweep", "--vary", "inertia=1", "--plot", "x.png", "--format", "svg", cwd=tmp_path)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert not list(tmp_path.iterdir())

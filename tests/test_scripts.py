@@ -84,7 +84,7 @@ def test_bench_script(tmp_path):
             "0.05", "--soak", "0.2", "--out", str(out))
     text = out.read_text()
     for needle in ("| asmcu |", "| cascade |", "Targets (issue 13)", "run_batch, 4 variants", "Memory of a 0.2 s run",
-                   '"peak_rss_MB"', "python -m twin.sweep --vary mass=0.8:1.2:2", "ratio before"):
+                   '"peak_rss_MB"', "python -m twin.sweep --vary inertia=0.8:1.2:2", "ratio before"):
         assert needle in text
     # the numbers the text states are the ones measured (the JSON at its end)
     import json

@@ -20,13 +20,13 @@ def _sweep(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 
 def test_a_grid_sweep_writes_one_row_per_controller_and_variant_and_a_heat_map(tmp_path):
     out = tmp_path / "grid.csv"
-    proc = _sweep("--vary", "mass=0.8:1.2:3", "--vary", "friction=0.5,1.5", "--controller", "asmc", "asmcu",
+    proc = _sweep("--vary", "inertia=0.8:1.2:3", "--vary", "friction=0.5,1.5", "--controller", "asmc", "asmcu",
                   "--duration", "0.2", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 2 * 3 * 2
     assert {r["controller"] for r in rows} == {"asmc", "asmcu"}
-    assert {(float(r["mass"]), float(r["friction"])) for r in rows} == {
+    assert {(float(r["inertia"]), float(r["friction"])) for r in rows} == {
         (m, f) for m in (0.8, 1.0, 1.2) for f in (0.5, 1.5)}
     assert all(r["status"] == "ok" and float(r["x1_max_abs_error_m"]) > 0.0 for r in rows)
     # friction changes the energy; the plot exists and is an image
@@ -38,31 +38,31 @@ def test_a_grid_sweep_writes_one_row_per_controller_and_variant_and_a_heat_map(t
 
 
 def test_a_monte_carlo_sweep_is_reproducible_from_its_seed(tmp_path):
-    args = ("--vary", "mass=0.7:1.3", "--vary", "gain.k=0.5:2", "--samples", "4", "--duration", "0.1")
+    args = ("--vary", "inertia=0.7:1.3", "--vary", "gain.k=0.5:2", "--samples", "4", "--duration", "0.1")
     first, second = tmp_path / "a.csv", tmp_path / "b.csv"
     assert _sweep(*args, "--out", str(first)).returncode == 0
     assert _sweep(*args, "--out", str(second)).returncode == 0
     assert first.read_text() == second.read_text()
-    masses = [float(r["mass"]) for r in csv.DictReader(first.open())]
+    masses = [float(r["inertia"]) for r in csv.DictReader(first.open())]
     assert len(set(masses)) == 4 and all(0.7 <= m <= 1.3 for m in masses)
 
 
 @pytest.mark.parametrize(("args", "needle"), [
-    (["--vary", "mass"], "NAME=LO:HI:N"),
+    (["--vary", "inertia"], "NAME=LO:HI:N"),
     (["--vary", "bogus=1,2"], "unknown variation 'bogus'"),
-    (["--vary", "mass=0:1:3"], "mass must be a positive"),
-    (["--vary", "mass=1:nan:3"], "finite numbers"),
-    (["--vary", "mass=0.5:1.5"], "needs --samples"),
-    (["--vary", "mass=0.5:1.5", "--samples", "0"], "--samples must be"),
-    (["--vary", "mass=1,2", "--vary", "mass=3"], "given twice"),
+    (["--vary", "inertia=0:1:3"], "inertia must be a positive"),
+    (["--vary", "inertia=1:nan:3"], "finite numbers"),
+    (["--vary", "inertia=0.5:1.5"], "needs --samples"),
+    (["--vary", "inertia=0.5:1.5", "--samples", "0"], "--samples must be"),
+    (["--vary", "inertia=1,2", "--vary", "inertia=3"], "given twice"),
     (["--vary", "gain.k=2", "--controller", "cascade"], "the cascade has none"),
     (["--vary", "gain.nope=2"], "unknown variation 'gain.nope'"),
-    (["--vary", "mass=1", "--threads", "-1"], "--threads"),
-    (["--vary", "mass=1", "--batch-size", "0"], "--batch-size"),
-    (["--vary", "mass=1", "--model", "/nonexistent.xml"], "nonexistent"),
+    (["--vary", "inertia=1", "--threads", "-1"], "--threads"),
+    (["--vary", "inertia=1", "--batch-size", "0"], "--batch-size"),
+    (["--vary", "inertia=1", "--model", "/nonexistent.xml"], "nonexistent"),
     (["--vary", "friction=1,1000"], "variant 1 (friction=1000): nominal: axis x1 needs"),   # refused before running
     (["--vary", "gain.alpha=2", "--controller", "asmc"], "asmc does not use gain.alpha"),
-    (["--vary", "mass=1", "--plot", "OUT"], "--out and --plot name the same file"),
+    (["--vary", "inertia=1", "--plot", "OUT"], "--out and --plot name the same file"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, needle):
     args = [str(tmp_path / "s.csv") if a == "OUT" else a for a in args]
@@ -75,7 +75,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, needle):
 
 
 def test_the_progress_says_when_the_variants_are_checked_and_how_long_is_left(tmp_path):
-    proc = _sweep("--vary", "mass=0.9:1.1:4", "--duration", "0.05", "--batch-size", "2",
+    proc = _sweep("--vary", "inertia=0.9:1.1:4", "--duration", "0.05", "--batch-size", "2",
                   "--out", str(tmp_path / "s.csv"))
     assert proc.returncode == 0, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.startswith("sweep: ")]
@@ -103,7 +103,7 @@ def test_a_sweep_of_100000_samples_shows_its_progress_within_a_second_and_keeps_
     """The variants are checked in their chunks (a few up front): the first progress line comes at once,
     the second says how long is left, and Ctrl-C leaves a CSV of the variants finished, exit 130."""
     out = tmp_path / "big.csv"
-    proc = _popen_sweep("--vary", "mass=0.8:1.2", "--vary", "friction=0.5:1.5", "--samples", "100000",
+    proc = _popen_sweep("--vary", "inertia=0.8:1.2", "--vary", "friction=0.5:1.5", "--samples", "100000",
                         "--duration", "0.05", "--batch-size", "32", "--out", str(out))
     try:
         first, second = _progress_lines(proc, 2)

@@ -29,7 +29,9 @@ CONTROLLERS = {
 """Controller name -> the words a legend names it with."""
 
 PLANT_FACTORS = {
-    "mass": "factor on the MJCF's carriage mass",
+    "inertia": "factor on the MJCF's masses and inertias (Je)",
+    "carriage_mass": "factor on the MJCF's carriage mass",
+    "rotor_inertia": "factor on the MJCF's rotor inertia",
     "friction": "factor on the MJCF's Coulomb friction",
     "damping": "factor on the MJCF's viscous damping",
     "stiffness": "factor on the MJCF's screw stiffness",

@@ -20,13 +20,22 @@ from twin.errors import ParameterError
 from twin.plant.feed_drive import AXES, LUGRE_LEVELS, passive_elements
 
 PLANT_FACTORS = {
-    "mass": "mass and inertia of each carriage, the body of slide joint x1/x2 (what rides on it keeps its own)",
+    "inertia": "Je as a whole: the mass and inertia of every body and the armature of every joint, so that "
+               "each axis's lumped inertia Je scales by exactly the factor (Fig. 16's Je change)",
+    "carriage_mass": "mass and inertia of each carriage, the body of slide joint x1/x2 (what rides on it keeps "
+                     "its own); Je grows by less than the factor, as the rotors dominate it",
+    "rotor_inertia": "rotational inertia of each rotor, the body of hinge joint rotor1/rotor2 (motor rotor, "
+                     "coupling and screw), and its joint's armature; its mass, which rides on the axis below, "
+                     "stays",
     "friction": "Coulomb friction: the frictionloss of every joint (slides and rotors) and the Coulomb and "
                 "static levels of every LuGre element (the machine model's guideways)",
-    "damping": "viscous damping: the damping of every joint (slides and rotors)",
+    "damping": "viscous damping: the damping of every joint (slides and rotors), so Be scales by the factor",
     "stiffness": "axial stiffness of every compliant screw: the stiffness of tendons screw1/screw2 (machine model)",
 }
 """Plant factor name -> what it scales (a factor multiplies the MJCF's values)."""
+
+RENAMED = {"mass": "carriage_mass (the carriages only, as 'mass' did) or inertia (Je as a whole)"}
+"""Former variation names -> what replaces them (refused by name, never silently read another way)."""
 
 DISTURBANCE = "disturbance_N"
 """The variant value that sets the external disturbance d of both axes [N] (eq. 3 sign)."""
@@ -39,8 +48,8 @@ CONSTANT_PREFIX = "const."
 ``const.eps``, ``const.xi``, ...), the same for every axis and both presets."""
 
 
-def _carriage_bodies(model: mujoco.MjModel) -> list[int]:
-    return [int(model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, axis)]) for axis in AXES]
+def _joint_bodies(model: mujoco.MjModel, joints: list[str]) -> list[int]:
+    return [int(model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]) for j in joints]
 
 
 def plant_fields(model: mujoco.MjModel, factors: Mapping[str, float]) -> dict[str, np.ndarray]:
@@ -51,12 +60,23 @@ def plant_fields(model: mujoco.MjModel, factors: Mapping[str, float]) -> dict[st
         factors: plant factor name -> scale factor (names of :data:`PLANT_FACTORS`).
     """
     fields: dict[str, np.ndarray] = {}
-    if "mass" in factors:
-        bodies = _carriage_bodies(model)
-        mass, inertia = model.body_mass.copy(), model.body_inertia.copy()
-        mass[bodies] *= factors["mass"]
-        inertia[bodies] *= factors["mass"]
-        fields["body_mass"], fields["body_inertia"] = mass, inertia
+    mass, inertia, armature = model.body_mass.copy(), model.body_inertia.copy(), model.dof_armature.copy()
+    if "inertia" in factors:
+        mass *= factors["inertia"]
+        inertia *= factors["inertia"]
+        armature *= factors["inertia"]
+    if "carriage_mass" in factors:
+        carriages = _joint_bodies(model, list(AXES))
+        mass[carriages] *= factors["carriage_mass"]
+        inertia[carriages] *= factors["carriage_mass"]
+    if "rotor_inertia" in factors:
+        rotors = [f"rotor{i + 1}" for i in range(len(AXES))]
+        inertia[_joint_bodies(model, rotors)] *= factors["rotor_inertia"]
+        for rotor in rotors:
+            armature[model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, rotor)]] *= \
+                factors["rotor_inertia"]
+    if factors.keys() & {"inertia", "carriage_mass", "rotor_inertia"}:
+        fields["body_mass"], fields["body_inertia"], fields["dof_armature"] = mass, inertia, armature
     if "friction" in factors:
         fields["dof_frictionloss"] = model.dof_frictionloss * factors["friction"]
         lugre = [model.actuator(e.name).id for e in passive_elements(model) if e.lugre]
@@ -95,6 +115,8 @@ def check_values(values: Mapping[str, float], gain_names: tuple[str, ...],
     """Raise ParameterError for an unknown name or a factor that is not a positive finite number."""
     choices = variation_names(gain_names, constant_names)
     for name, value in values.items():
+        if name in RENAMED:
+            raise ParameterError(f"the variation '{name}' is now {RENAMED[name]}")
         if name not in choices:
             raise ParameterError(f"unknown variation '{name}' (choose from {', '.join(choices)})")
         if not np.isfinite(value) or (name != DISTURBANCE and value <= 0.0):

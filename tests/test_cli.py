@@ -60,6 +60,19 @@ def test_describe_prints_table_1_next_to_the_model():
     proc = run_cli("--describe")
     assert proc.returncode == 0, proc.stderr
     assert "88.0800" in proc.stdout and "97.9000" in proc.stdout and "+0.00%" in proc.stdout
+    rows = {tuple(line.split()[:2]): line.split()[2:] for line in proc.stdout.splitlines()}
+    for axis, electrical in (("x1", ("140.0000", "10.0000", "0.4300")), ("x2", ("200.0000", "15.0000", "0.4500"))):
+        for quantity, table_1 in zip(("KE", "Z", "Pf"), electrical):   # Table 1's motor data, model and paper
+            assert rows[(axis, quantity)][-3:] == [table_1, table_1, "+0.00%"], rows[(axis, quantity)]
+
+
+def test_the_summary_names_the_model_and_the_parameter_file(tmp_path):
+    mine = tmp_path / "mine.toml"
+    mine.write_text("[smc]\nkbar = 5000.0\n")
+    proc = run_cli("--duration", "0.01", "--params", str(mine))
+    assert proc.returncode == 0, proc.stderr
+    line = proc.stdout.splitlines()[1]
+    assert "models/feed_drive_xy.xml (sha256 " in line and f"parameters {mine} on the shipped file" in line
 
 
 def test_duration_longer_than_the_trajectory_holds_the_end(tmp_path):

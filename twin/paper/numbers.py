@@ -16,6 +16,12 @@ from twin.plant.feed_drive import AXES
 UM = 1e6
 """um per m (tables only)."""
 
+# Table 1 of the paper, the motors' electrical data per axis: KE [V s/m], Z [ohm], Pf (the mechanical
+# columns are the nominal plant of control/params.toml). The MJCF holds them as custom numerics.
+PAPER_TABLE1_MOTORS = {
+    "x1": {"KE": 140.00, "Z": 10.00, "Pf": 0.43},
+    "x2": {"KE": 200.00, "Z": 15.00, "Pf": 0.45},
+}
 # Table 4 of the paper: max and mean |e| [um] per axis (x1, x2), total energy [J].
 PAPER_TABLE4 = {
     "asmc": {"max": (2.50, 2.68), "mean": (0.77, 1.13), "energy_J": 20.9},

@@ -197,6 +197,10 @@ BAD_INPUTS = {
                            "the home state of axis 1 is 10 mm off its screw"),
     "hours-long timestep": (lambda d: ["--model", _model(d, _option(timestep="1e-7"))],
                             "2000 physics steps per control period"),
+    "power factor above 1": (lambda d: ["--model", _model(d, set_attributes("numeric", "motor1_power_factor",
+                                                                           data="1.3"))], "at most 1, got 1.3"),
+    "negative impedance": (lambda d: ["--model", _model(d, set_attributes("numeric", "motor2_impedance_ohm",
+                                                                         data="-15"))], "must be positive, got -15"),
     # trajectory files
     "empty CSV": (lambda d: ["--trajectory", _csv(d, "")], "empty trajectory file"),
     "CSV with NaN": (lambda d: ["--trajectory", _csv(d, _rows(_ms(8)).replace(",0.0,", ",nan,", 1))],

@@ -282,6 +282,8 @@ def _check_axis(model: mujoco.MjModel, i: int, source: str) -> _AxisIndex:
         value = float(model.numeric_data[model.numeric_adr[nid]])
         if not (math.isfinite(value) and value > 0.0):
             raise ModelError(f"{source}: custom numeric '{name}' must be positive, got {value:g}")
+        if key == "power_factor" and value > 1.0:     # cos(phi): more would make energy out of nothing
+            raise ModelError(f"{source}: custom numeric '{name}' is a power factor, at most 1, got {value:g}")
         electrical[key] = value
     return _AxisIndex(slide_qpos=int(model.jnt_qposadr[slide]), slide_dof=int(model.jnt_dofadr[slide]),
                       rotor_qpos=int(model.jnt_qposadr[rotor]), rotor_dof=int(model.jnt_dofadr[rotor]),

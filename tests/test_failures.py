@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -562,3 +563,21 @@ def test_a_sigterm_while_a_large_csv_loads_ends_the_command_within_a_second(tmp_
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 143 and len(stderr.splitlines()) == 1 and "SIGTERM" in stderr, stderr
     assert time.monotonic() - sent < 1.0
+
+
+@pytest.mark.slow
+def test_a_recording_folder_removed_during_the_run_is_named_and_the_metrics_still_written(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    proc = subprocess.Popen([sys.executable, "-m", "twin.run", "--duration", "30", "--no-render", "--rrd",
+                             str(out / "a.rrd"), "--mcap", str(out / "a.mcap"), "--metrics-json", str(out / "m.json")],
+                            cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(list(out.glob(".*.part"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)                    # until the writer has started both files
+    shutil.rmtree(out)
+    _, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 1 and "Traceback" not in stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 2 and all(f"folder {out} was removed during the run" in line for line in lines), lines
+    assert sorted(p.name for p in out.iterdir()) == ["m.json"]      # no half file came back with the folder

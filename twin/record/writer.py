@@ -150,6 +150,8 @@ def _reason(exc: BaseException, sink: Sink | None = None) -> str:
     if file is not None and getattr(exc, "strerror", None) is None and (file.disk_was_full
                                                                         or disk_full(file.final.parent)):
         reason = f"no space left on the disk ({reason})"
+    if file is not None and isinstance(exc, FileNotFoundError) and not file.final.parent.is_dir():
+        reason = f"its folder {file.final.parent} was removed during the run"
     return reason
 
 

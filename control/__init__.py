@@ -4,6 +4,7 @@ from control.base import AxisController, CompiledAxis, CompiledController, Compi
 from control.cascade import CascadeAxis, CascadeGains, CascadeTuning
 from control.open_loop import OpenLoopAxis
 from control.params import DEFAULT_PARAMS_FILE, ControlParams
+from control.plugins import AxisLaw, AxisSetup, PluginError
 from control.registry import CONTROLLERS, OPEN_LOOP, PAPER_CONTROLLERS, make_controller
 from control.smc import Readings, SlidingModeAxis, SMCConstants, SMCGains
 
@@ -13,6 +14,8 @@ __all__ = [
     "OPEN_LOOP",
     "PAPER_CONTROLLERS",
     "AxisController",
+    "AxisLaw",
+    "AxisSetup",
     "CascadeAxis",
     "CascadeGains",
     "CascadeTuning",
@@ -23,6 +26,7 @@ __all__ = [
     "Controller",
     "NominalAxis",
     "OpenLoopAxis",
+    "PluginError",
     "Readings",
     "SMCConstants",
     "SMCGains",

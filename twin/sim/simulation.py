@@ -10,9 +10,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from control import DEFAULT_PARAMS_FILE, Controller, ControlParams, make_controller
+from control import DEFAULT_PARAMS_FILE, Controller, ControlParams, PluginError, make_controller
 from control.open_loop import NAME as OPEN_LOOP
 from control.open_loop import open_loop
+from control.plugins import PluginController
 from control.registry import gains_of
 from control.smc import SMCConstants, SMCGains
 from twin.errors import ParameterError, SimulationError
@@ -61,7 +62,8 @@ class RunConfig:
     takes the scenario's value.
 
     Attributes:
-        controller: controller name (see control.CONTROLLERS).
+        controller: controller name (see control.CONTROLLERS), or a plug-in's (control.plugins:
+            ``MODULE:CLASS``, ``path/to/file.py:CLASS`` or an installed entry point's name).
         scenario: scenario name (see twin.reference.scenarios.SCENARIOS).
         model: MJCF file of the plant.
         trajectory: a named trajectory or a CSV path.
@@ -211,13 +213,18 @@ def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
                                plant=plant, params=params, disturbance_N=disturbance)
 
 
-def describe_run(setup: Setup) -> dict:
-    """The run's identity, as written at the top of the metrics JSON and the recordings."""
+def describe_run(setup: Setup, controller: Controller | None = None) -> dict:
+    """The run's identity, as written at the top of the metrics JSON and the recordings: ``controller``
+    names the controller that runs (default: the one ``setup.config`` names); a plug-in's class, file,
+    sha256 and parameters are added under ``controller_plugin``."""
     c = setup.config
     excitation = ({"excitation": {"path": str(setup.excitation.path), "sha256": setup.excitation.sha256}}
                   if setup.excitation is not None else {})
+    plugin = ({"controller_plugin": controller.plugin.describe()} if isinstance(controller, PluginController)
+              else {})
     return {
-        "controller": c.controller,
+        "controller": controller.name if controller is not None else c.controller,
+        **plugin,
         "scenario": setup.scenario.name,
         "trajectory": setup.trajectory.name,
         "duration_s": setup.duration_s,
@@ -247,8 +254,14 @@ def build_controller(setup: Setup) -> Controller:
         currents = setup.excitation.currents_A
         return open_loop(setup.excitation.t_s.tolist(), {axis: currents[:, k].tolist() for k, axis in enumerate(AXES)},
                          setup.params.plant, CONTROL_PERIOD_S)
-    return make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
-                           dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
+    try:
+        controller = make_controller(setup.config.controller, setup.params, CONTROL_PERIOD_S,
+                                     dict(zip(AXES, setup.drive.force_limits_N)), setup.preset)
+        if isinstance(controller, PluginController):
+            controller.check(setup.plant.encoder_positions())
+    except PluginError as exc:
+        raise ParameterError(str(exc)) from None
+    return controller
 
 
 def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None = None,
@@ -263,13 +276,15 @@ def run(setup: Setup, sinks: Sequence[Sink] = (), controller: Controller | None 
         keep_series: keep every recorded column in the report (``series``: name -> array over the run).
     """
     controller = controller or build_controller(setup)
-    info = describe_run(setup)
+    info = describe_run(setup, controller)
     metrics = MetricsSink(AXES, {p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)
     memory = MemorySink() if keep_series else None
     result = run_closed_loop(setup.plant, controller, setup.drive, setup.sensor, setup.trajectory,
                              setup.duration_s, setup.disturbance_N, [metrics, *sinks, *([memory] if memory else [])],
                              info, block_steps=block_steps)
     report = report_of(info, result, metrics)
+    if getattr(controller, "failure", ""):     # a plug-in that raised: its error, not the NaN it was turned into
+        report = dataclasses.replace(report, message=controller.failure)
     if memory is None:
         return report
     return dataclasses.replace(report, series={name: memory[name] for name in memory.columns})

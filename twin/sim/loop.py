@@ -15,6 +15,8 @@ the whole block is machine code; a law written in Python runs the same block, in
 is called every period). Python keeps what belongs there, between blocks: the reference and the
 noise of the next block, the sinks, MuJoCo's warnings, the messages. A batch runs its variants'
 blocks on threads, a group of variants each. SIGINT and SIGTERM stop the run at the next period.
+A run is a :class:`ClosedLoop`, advanced by the whole run at once (:func:`run_variants`) or a few
+periods at a time by a caller that acts in between (twin.gym), the same blocks either way.
 The sinks are closed whatever happens, with the status of the run, so a failed or interrupted
 run still leaves complete recordings.
 """
@@ -137,38 +139,88 @@ def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller],
         snapshots: send joint positions to the sinks every SNAPSHOT_EVERY_STEPS periods.
         The others as :func:`run_closed_loop`, one per variant where a sequence.
     """
-    nsub = physics_substeps(plants[0].timestep_s, period_s)
-    for plant, controller, disturbance in zip(plants, controllers, disturbances_N):
-        plant.reset()
-        controller.reset()
-        plant.set_disturbance(disturbance)
-    drive.reset()
-    sensor.reset()
-    run = _Variants(plants, controllers, drive, sensor, nsub, period_s, block_steps, threads, snapshots)
-    for variant_sinks, info in zip(sinks, infos):
-        for sink in variant_sinks:
-            sink.open(run.columns, dict(info))
-
-    stop: list[str] = []
-    failure = ""
-    with signals_stop_the_loop(stop, run.stop_flag), run.threads(), mujoco_warnings_captured():
-        try:
-            n_steps = round(duration_s / period_s)
-            for start in range(0, n_steps, block_steps):
-                run.block(start, min(block_steps, n_steps - start), trajectory, sinks)
-                if stop or run.stop_flag[0] or not run.running().any():
-                    break
-        except KeyboardInterrupt as exc:    # a signal the handlers did not see: stop the threads' periods
-            run.stop_flag[0] = 1
-            stop.append(getattr(exc, "signal_name", "SIGINT"))
-        except ArithmeticError as exc:      # e.g. an overflow inside a control law written in Python
-            failure = f"{type(exc).__name__} ({exc})"
-        finally:
-            results = run.results(stop[0] if stop else None, failure)
-            for result, variant_sinks in zip(results, sinks):
-                for sink in variant_sinks:
-                    sink.close(result.status)
+    loop = ClosedLoop(plants, controllers, drive, sensor, trajectory, disturbances_N, sinks, infos, period_s,
+                      block_steps, threads, snapshots)
+    try:
+        loop.advance(round(duration_s / period_s))
+    finally:
+        results = loop.close()
     return results
+
+
+class ClosedLoop:
+    """A run of the loop that is advanced some periods at a time, then closed: :func:`run_variants`
+    advances it once by the whole run; a caller that acts between periods (twin.gym: an agent's
+    action every few periods) advances it step by step. Either way the periods are the same
+    blocks (a block never spans two calls), so the rows are the same to the last bit.
+
+    Built, it has reset the plants, controllers, drive and sensor and opened every sink; the
+    arguments are :func:`run_variants`'s (no duration: the caller says how far to go).
+    """
+
+    def __init__(self, plants: Sequence[FeedDrive], controllers: Sequence[Controller], drive: Drive,
+                 sensor: Encoder, trajectory: Trajectory, disturbances_N: Sequence[Sequence[float]],
+                 sinks: Sequence[Sequence[Sink]], infos: Sequence[dict], period_s: float = CONTROL_PERIOD_S,
+                 block_steps: int = 5000, threads: int = 1, snapshots: bool = False):
+        nsub = physics_substeps(plants[0].timestep_s, period_s)
+        for plant, controller, disturbance in zip(plants, controllers, disturbances_N):
+            plant.reset()
+            controller.reset()
+            plant.set_disturbance(disturbance)
+        drive.reset()
+        sensor.reset()
+        self._run = _Variants(plants, controllers, drive, sensor, nsub, period_s, block_steps, threads, snapshots)
+        self.trajectory, self.sinks, self.block_steps = trajectory, sinks, block_steps
+        self.period = 0
+        """The next period to run (their count so far, while running)."""
+        self._stop: list[str] = []      # the signal that stopped the run, if any
+        self._failure = ""              # a control law's arithmetic failure, if any
+        self._results: list[RunResult] | None = None
+        for variant_sinks, info in zip(sinks, infos):
+            for sink in variant_sinks:
+                sink.open(self._run.columns, dict(info))
+
+    @property
+    def running(self) -> bool:
+        """Whether a further period may run: not closed, no signal, no failure, some variant still running."""
+        return (self._results is None and not (self._stop or self._failure or self._run.stop_flag[0])
+                and bool(self._run.running().any()))
+
+    @property
+    def variants(self) -> np.ndarray:
+        """Each variant's record (twin.plant.period.variant_dtype): ``ended`` >= 0 once it has stopped."""
+        return self._run.variants
+
+    def advance(self, n_periods: int) -> bool:
+        """Run the next ``n_periods`` periods (fewer if the run stops), in blocks of at most
+        ``block_steps``, the rows to the sinks; return :attr:`running`. SIGINT and SIGTERM stop
+        the run at the next period while this runs."""
+        run = self._run
+        with signals_stop_the_loop(self._stop, run.stop_flag), run.threads(), mujoco_warnings_captured():
+            try:
+                end = self.period + n_periods
+                while self.running and self.period < end:
+                    nb = min(self.block_steps, end - self.period)
+                    run.block(self.period, nb, self.trajectory, self.sinks)
+                    self.period += nb
+            except KeyboardInterrupt as exc:    # a signal the handlers did not see: stop the threads' periods
+                run.stop_flag[0] = 1
+                self._stop.append(getattr(exc, "signal_name", "SIGINT"))
+            except ArithmeticError as exc:      # e.g. an overflow inside a control law written in Python
+                self._failure = f"{type(exc).__name__} ({exc})"
+        return self.running
+
+    def close(self) -> list[RunResult]:
+        """End the run (once; later calls return the same): each variant's result, in order, and
+        every sink closed with its status, a signal meanwhile only noted."""
+        if self._results is None:
+            with signals_stop_the_loop(self._stop, self._run.stop_flag):
+                results = self._run.results(self._stop[0] if self._stop else None, self._failure)
+                self._results = results
+                for result, variant_sinks in zip(results, self.sinks):
+                    for sink in variant_sinks:
+                        sink.close(result.status)
+        return self._results
 
 
 class _Variants:
@@ -278,7 +330,8 @@ class _Variants:
                     texts = self.warning_texts if len(self.plants) == 1 else ()   # a batch's: whose is which?
                     self.messages[i] = stop_message(self.variants[i], self.period_s, self.drive.current_limits_A,
                                                     self.plants[i].warnings(), texts)
-                elif self.plants[i].warnings():    # raised outside a period's physics: seen at the block's end
+                elif self.plants[i].data.warning.number.any():   # raised outside a period's physics: seen
+                    # at the block's end (counted first: naming them takes 0.1 ms, a short block's time)
                     self.variants["ended"][i] = start + mine
                     self.messages[i] = (f"simulation unstable before t = {(self.recorded[i] * self.period_s):.4f} s: "
                                         f"MuJoCo warning {', '.join(self.plants[i].warnings())}")

@@ -44,7 +44,7 @@ def test_a_law_stepped_from_python_gives_the_compiled_periods_bits(controller):
 def test_batched_rows_are_the_single_runs_rows_bitwise():
     """Every row of every variant of a batch on 2 threads (3 variants: groups of 2 and 1) equals its run alone."""
     configs = [RunConfig(controller="asmcu", scenario="paper-experiment", duration_s=0.2, variation=v)
-               for v in ((), (("mass", 1.2),), (("friction", 0.8), ("gain.k", 1.5)))]
+               for v in ((), (("inertia", 1.2),), (("friction", 0.8), ("gain.k", 1.5)))]
     memories = [MemorySink() for _ in configs]
     batched = run_batch(configs, nthread=2, sinks=lambda i: [memories[i]])
     for config, memory, result in zip(configs, memories, batched):

@@ -1,10 +1,11 @@
-"""Sweep plant and gain variations: ``python -m twin.sweep --vary mass=0.8:1.2:5 --vary friction=0.5:1.5:5``.
+"""Sweep plant and gain variations: ``python -m twin.sweep --vary inertia=0.8:1.2:5 --vary friction=0.5:1.5:5``.
 
 Runs every variant of a grid (``NAME=LO:HI:N``, or a list ``NAME=V1,V2,...``) or of a Monte-Carlo
 sample (``--samples N`` with ``NAME=LO:HI`` ranges, drawn uniformly with ``--seed``) for one or
-more controllers, stepping the variants together (twin.sim.batch: MuJoCo's batch on all cores, the
-controllers on arrays). Plant factors scale the MJCF's values (mass, friction, damping); ``gain.*``
-factors scale the sliding-mode gains; ``disturbance_N`` sets the disturbance. Writes a CSV of the
+more controllers, stepping the variants together (twin.sim.batch: each variant's compiled control
+period, a group of variants per thread). Plant factors scale the MJCF's values (inertia, carriage
+mass, rotor inertia, friction, damping, stiffness: twin.plant.factors); ``gain.*`` factors scale
+the sliding-mode gains; ``disturbance_N`` sets the disturbance. Writes a CSV of the
 metrics per controller and variant (SI units) and a plot of one metric over the variations (a
 heat map for a two-factor grid). The variants run in chunks, here or on a Dask cluster (``--dask``,
 docs/scale-out.md); the CSV is written as chunks finish, and Ctrl-C or SIGTERM keeps the finished rows
@@ -26,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from control import CONTROLLERS
+from control.registry import controller_help, controller_option, is_plugin
 from control.smc import SMCConstants, SMCGains
 from twin.cli import (
     EXIT_RUN_FAILED,
@@ -50,7 +51,7 @@ from twin.plant.feed_drive import AXES
 from twin.sim.batch import check_variants, run_chunk
 from twin.sim.cluster import Cluster, add_dask_option
 from twin.sim.result import RunReport
-from twin.sim.simulation import RunConfig
+from twin.sim.simulation import RunConfig, prepare, run
 from twin.startup import run_command
 
 AXIS_METRICS = ("max_abs_error_m", "mean_abs_error_m", "rms_error_m", "table_max_abs_error_m",
@@ -98,6 +99,21 @@ def variation_spec(text: str) -> tuple[str, list[float] | tuple[float, float]]:
             "V1,V2,... or LO:HI with LO <= HI") from None
 
 
+def run_sweep_chunk(chunk: tuple[int, list[RunConfig]], nthread: int = 1) -> list[RunReport]:
+    """A chunk of the sweep: one batch of a compiled law (twin.sim.batch.run_chunk), or the variants of a
+    plug-in one after the other (a law in Python runs alone); as a batch, a variant stopped by a signal
+    is the last."""
+    configs = chunk[1]
+    if not is_plugin(configs[0].controller):
+        return run_chunk(chunk, nthread)
+    reports: list[RunReport] = []
+    for config in configs:
+        reports.append(run(prepare(config)))
+        if reports[-1].status == "interrupted":
+            break
+    return reports
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m twin.sweep", description=__doc__.split("\n\n")[0])
     names = variation_names(gain_names(SMCGains), gain_names(SMCConstants))
@@ -107,8 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=None, metavar="N",
                    help="Monte Carlo: N variants drawn uniformly from the --vary ranges (LO:HI) with --seed, "
                         "instead of the grid of all combinations")
-    p.add_argument("--controller", nargs="+", choices=list(CONTROLLERS), default=["asmcu"],
-                   help="control laws to sweep (default: asmcu)")
+    p.add_argument("--controller", nargs="+", type=controller_option(open_loop=False), default=["asmcu"],
+                   metavar="NAME|MODULE:CLASS", help=f"control laws to sweep: {controller_help()} (default: asmcu)")
     add_condition_arguments(p)
     p.add_argument("--threads", type=integer(0), default=0, metavar="N",
                    help="threads stepping the physics here (default: 0, all cores; a --dask worker runs one "
@@ -299,8 +315,8 @@ class Sweep:
             self._progress()
             work = ((start, [self._config(n, v) for v in variants]) for n, start, variants in chunks)
             # a cluster's workers run their chunks single-threaded, a process per core (twin.sim.cluster)
-            finished = (cluster.results(run_chunk, list(work)) if cluster else
-                        ((i, run_chunk(chunk, args.threads)) for i, chunk in enumerate(work)))
+            finished = (cluster.results(run_sweep_chunk, list(work)) if cluster else
+                        ((i, run_sweep_chunk(chunk, args.threads)) for i, chunk in enumerate(work)))
             for i, reports in finished:
                 self._add(*chunks[i], reports)
 

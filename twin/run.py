@@ -38,6 +38,7 @@ from twin.cli import (
 from twin.errors import TwinError
 from twin.record.options import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, LOOPBACK, RecordingOptions
 from twin.record.render import DEFAULT_FRAME_HZ
+from twin.record.timeseries import TimeseriesSink, timeseries_format
 from twin.record.writer import open_recorders
 from twin.sim.result import RunReport
 from twin.sim.simulation import RunConfig, Setup, build_controller, prepare, run
@@ -54,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "for each 0.2 ms period; the reference holds at home unless --trajectory is given, the "
                         "duration is the last time, no disturbance unless --disturbance is given (docs/frf.md)")
     p.add_argument("--metrics-json", type=Path, default=None, metavar="FILE", help="write the metrics as JSON")
+    p.add_argument("--timeseries", type=Path, default=None, metavar="FILE.parquet|FILE.csv",
+                   help="write every per-period signal, one row per control period, columns named as the Rerun "
+                        "entity paths (needs pyarrow: the data extra; docs/observability.md)")
     p.add_argument("--describe", action="store_true",
                    help="print the model's lumped parameters next to Table 1 and exit")
     rec = p.add_argument_group("recording and viewing (docs/observability.md)")
@@ -172,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     config = RunConfig(controller=args.controller, excitation=args.excitation, **condition_fields(args))
     if args.serve and args.spawn:
         parser.error("--serve and --spawn both host a viewer on the gRPC port; choose one")
-    if args.describe and (args.rrd or args.mcap or args.serve or args.spawn or args.connect is not None):
+    if args.describe and (args.rrd or args.mcap or args.timeseries or args.serve or args.spawn
+                          or args.connect is not None):
         parser.error("--describe runs nothing to record; drop the recording options")
     options = RecordingOptions(rrd=args.rrd, mcap=args.mcap, serve=args.serve, connect=args.connect,
                                spawn=args.spawn, realtime=args.realtime, render=not args.no_render,
@@ -180,9 +185,12 @@ def main(argv: list[str] | None = None) -> int:
                                bind=args.bind)
     restore_signals = command_signals()
     try:
-        check_distinct_outputs({"--metrics-json": args.metrics_json, "--rrd": args.rrd, "--mcap": args.mcap},
+        if args.timeseries is not None:
+            timeseries_format(args.timeseries)
+        check_distinct_outputs({"--metrics-json": args.metrics_json, "--rrd": args.rrd, "--mcap": args.mcap,
+                                "--timeseries": args.timeseries},
                                {**condition_inputs(args), "--excitation": args.excitation})
-        for path in (args.metrics_json, args.rrd, args.mcap):
+        for path in (args.metrics_json, args.rrd, args.mcap, args.timeseries):
             if path is not None:
                 check_output_path(path)
         if options.serve:
@@ -195,6 +203,8 @@ def main(argv: list[str] | None = None) -> int:
         controller = build_controller(setup)
         params_path = args.params or DEFAULT_PARAMS_FILE
         output_errors: list[str] = []
+        series = ([TimeseriesSink(args.timeseries, {p.name: p for p in setup.plant.params})]
+                  if args.timeseries is not None else [])   # here, not in the writer: the rows the metrics see
         if options.any:
             try:
                 recorders = open_recorders(setup, options, controller.signal_names, params_path.read_text())
@@ -202,11 +212,12 @@ def main(argv: list[str] | None = None) -> int:
                 raise TwinError(f"cannot start the recorders: {' '.join(str(exc).split())}") from None
             if recorders.viewer_url:
                 print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
-            report = run(setup, recorders.sinks, controller, recorders.block_steps)
+            report = run(setup, [*recorders.sinks, *series], controller, recorders.block_steps)
             recorders.close()
             output_errors = list(recorders.errors)
         else:
-            report = run(setup, (), controller)
+            report = run(setup, series, controller)
+        output_errors += [error for sink in series for error in sink.errors]
         if args.metrics_json is not None:
             try:
                 write_json_atomic(args.metrics_json, report.to_json())

@@ -18,3 +18,24 @@ except RuntimeError as exc:    # MuJoCo refuses an unknown MUJOCO_GL at import: 
         raise
     sys.stderr.write(f"twin: error: {exc} (unset it, or use egl, osmesa or glfw)\n")
     raise SystemExit(2) from None
+
+# The Python API (twin/api.py), imported when first used: `import twin` loads no simulator. Names
+# that are no submodule's: `import twin.run` would replace an attribute `twin.run`.
+_API = ("Result", "RunConfig", "TwinError", "config", "simulate", "simulate_many", "variants")
+__all__ = list(_API)
+
+
+def __getattr__(name: str):
+    if name == "TwinError":
+        from twin.errors import TwinError
+
+        return TwinError
+    if name in _API:
+        from twin import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'twin' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_API})

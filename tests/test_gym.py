@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import runpy
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,3 +141,10 @@ def test_without_gymnasium_the_import_names_the_extra(monkeypatch):
     monkeypatch.delitem(sys.modules, "twin.gym")
     with pytest.raises(ModuleNotFoundError, match=r"pip install 'feed-drive-twin\[gym\]'"):
         importlib.import_module("twin.gym")
+
+
+def test_the_random_policy_example_runs(capsys):
+    example = runpy.run_path(str(Path(__file__).resolve().parent.parent / "examples" / "gym_random_policy.py"))
+    example["main"](["--duration", "0.05"])
+    out = capsys.readouterr().out
+    assert out.count(" ok ") == 2 and "random return" in out

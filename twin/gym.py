@@ -177,7 +177,8 @@ class FeedDriveEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode: the trajectory of ``options["trajectory"]`` or one drawn from the
         environment's; the run's noise seeded from the environment's generator (``info["config"]``
-        is the episode's RunConfig: ``python -m twin.run`` of it is the episode at zero action)."""
+        is the episode's RunConfig: with a base, ``python -m twin.run`` of it is the episode at zero
+        action)."""
         super().reset(seed=seed)
         self.close()
         options = options or {}
@@ -185,7 +186,7 @@ class FeedDriveEnv(gym.Env):
         trajectory = options.get("trajectory") or self.trajectories[drawn]
         setup = self._prepare(trajectory, int(self.np_random.integers(2**63)))
         self._setup = setup
-        self._electrical = [setup.plant.params[k] for k in range(len(AXES))]
+        self._electrical = list(setup.plant.params)        # in AXES order
         self._metrics = MetricsSink(AXES, {p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)
         self._rows = _StepRows(self._metrics)
         self._agent.force_N[:] = 0.0

@@ -35,8 +35,8 @@ from twin.record.derived import DerivedSignals
 from twin.record.timeseries import EXTRA, series_table, timeseries_block, timeseries_columns
 from twin.sim.batch import run_batch
 from twin.sim.result import RunReport
-from twin.sim.rows import MemorySink
-from twin.sim.simulation import RunConfig, prepare, run
+from twin.sim.rows import Sink
+from twin.sim.simulation import RunConfig, Setup, prepare, run
 
 __all__ = ["Result", "RunConfig", "config", "simulate", "simulate_many", "variants"]
 
@@ -194,10 +194,10 @@ def simulate(base: RunConfig | None = None, /, *, series: bool = True, **fields)
     """
     cfg = config(base, **fields)
     setup = prepare(cfg)
-    memory = MemorySink()
-    report = run(setup, [memory] if series else [])
+    signals = _Signals(setup) if series else None
+    report = run(setup, [signals] if signals else [])
     report.raise_if_interrupted()
-    return Result(cfg, report, _signals(memory, setup.plant.params) if series else None)
+    return Result(cfg, report, signals.series() if signals else None)
 
 
 def simulate_many(configs: Sequence[RunConfig], *, series: bool = False, threads: int = 0,
@@ -235,19 +235,36 @@ def simulate_many(configs: Sequence[RunConfig], *, series: bool = False, threads
 def _batch(base: RunConfig, configs: list[RunConfig], series: bool, threads: int,
            progress: Callable[[int], None] | None) -> list[Result]:
     """The results of variants of ``base``, run as one batch."""
-    memories = [MemorySink() for _ in configs] if series else []
-    reports = run_batch(configs, threads, sinks=lambda k: memories[k:k + 1], progress=progress)
+    kept: list[_Signals] = []
+    if series:      # the base's plant: the energies need the axes' KE, Z and Pf, which no variation changes
+        shared = prepare(base)
+        kept = [_Signals(shared) for _ in configs]
+    reports = run_batch(configs, threads, sinks=lambda k: kept[k:k + 1], progress=progress)
     for report in reports:
         report.raise_if_interrupted()
-    # The energies need the axes' electrical constants (KE, Z, Pf), which no variation changes.
-    electrical = prepare(base).plant.params if series else ()
-    return [Result(cfg, report, _signals(memories[k], electrical) if series else None)
+    return [Result(cfg, report, kept[k].series() if series else None)
             for k, (cfg, report) in enumerate(zip(configs, reports))]
 
 
-def _signals(memory: MemorySink, electrical) -> dict[str, np.ndarray]:
-    """The signals of a run kept in ``memory``, named and derived as in the time-series file."""
-    derived = DerivedSignals({p.name: p for p in electrical}, CONTROL_PERIOD_S)
-    table = memory.table()
-    names = timeseries_columns(memory.columns, derived.axes)
-    return dict(zip(names, timeseries_block(table, memory.index, derived.of(table, memory.index))))
+class _Signals(Sink):
+    """Every signal of a run, named and derived as in the time-series file, in one array sized for the
+    whole run (its pages taken as the run fills them: a run that stops early costs what it ran)."""
+
+    def __init__(self, setup: Setup):
+        self.derived = DerivedSignals({p.name: p for p in setup.plant.params}, CONTROL_PERIOD_S)
+        self.periods = round(setup.duration_s / CONTROL_PERIOD_S)
+
+    def open(self, columns: Sequence[str], info: dict) -> None:
+        super().open(columns, info)
+        self.derived.reset()
+        self.names = timeseries_columns(self.columns, self.derived.axes)
+        self._data, self._rows = np.empty((len(self.names), self.periods)), 0
+
+    def write(self, block: np.ndarray) -> None:
+        end = self._rows + len(block)
+        self._data[:, self._rows:end] = timeseries_block(block, self.index, self.derived.of(block, self.index))
+        self._rows = end
+
+    def series(self) -> dict[str, np.ndarray]:
+        """Signal name -> its values over the periods that ran."""
+        return dict(zip(self.names, self._data[:, :self._rows]))

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import mujoco
 
-from control import CONTROLLERS, DEFAULT_PARAMS_FILE, OPEN_LOOP, PAPER_CONTROLLERS
+from control import DEFAULT_PARAMS_FILE, OPEN_LOOP, PAPER_CONTROLLERS
+from control.registry import controller_help, controller_option
 from twin.cli import (
     EXIT_RUN_FAILED,
     EXIT_SIGNAL,
@@ -36,6 +37,7 @@ from twin.cli import (
     write_json_atomic,
 )
 from twin.errors import TwinError
+from twin.paper.numbers import PAPER_TABLE1_MOTORS
 from twin.record.options import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, LOOPBACK, RecordingOptions
 from twin.record.render import DEFAULT_FRAME_HZ
 from twin.record.timeseries import TimeseriesSink, timeseries_format
@@ -47,8 +49,9 @@ from twin.startup import run_command
 
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m twin.run", description=__doc__.split("\n\n")[0])
-    p.add_argument("--controller", choices=[*CONTROLLERS, OPEN_LOOP], default="asmcu",
-                   help=f"control law, or {OPEN_LOOP}: the motor currents of --excitation (default: %(default)s)")
+    p.add_argument("--controller", type=controller_option(), default="asmcu", metavar="NAME|MODULE:CLASS",
+                   help=f"control law: {controller_help()}; or {OPEN_LOOP}: the motor currents of --excitation "
+                        "(default: %(default)s)")
     add_condition_arguments(p)
     p.add_argument("--excitation", type=Path, default=None, metavar="FILE.csv",
                    help=f"with --controller {OPEN_LOOP}: motor currents to apply, CSV columns t,i1,i2 (s, A), held "
@@ -91,15 +94,18 @@ def describe(setup: Setup) -> str:
              f"{'axis':<5}{'quantity':<22}{'model':>12}{'Table 1':>12}{'diff':>9}"]
     for p in setup.plant.params:
         nominal = setup.params.plant[p.name]
+        motors = PAPER_TABLE1_MOTORS.get(p.name, {})
         for label, unit, model_value, table_value in (
                 ("Je", "N s^2/m", p.Je, nominal.Je), ("Be", "N s/m", p.Be, nominal.Be),
-                ("L", "N", p.L, nominal.L), ("Kmu", "N/A", p.Kmu, nominal.Kmu)):
+                ("L", "N", p.L, nominal.L), ("Kmu", "N/A", p.Kmu, nominal.Kmu),
+                ("KE", "V s/m", p.KE, motors.get("KE")), ("Z", "ohm", p.Z, motors.get("Z")),
+                ("Pf", "", p.Pf, motors.get("Pf"))):
+            label = f"{label} [{unit}]" if unit else label
+            if table_value is None:         # an axis the paper's Table 1 does not list
+                lines.append(f"{p.name:<5}{label:<22}{model_value:>12.4f}")
+                continue
             diff = (model_value - table_value) / table_value * 100.0
-            lines.append(f"{p.name:<5}{f'{label} [{unit}]':<22}{model_value:>12.4f}{table_value:>12.4f}"
-                         f"{diff:>+8.2f}%")
-        lines.append(f"{p.name:<5}{'KE [V s/m]':<22}{p.KE:>12.4f}")
-        lines.append(f"{p.name:<5}{'Z [ohm]':<22}{p.Z:>12.4f}")
-        lines.append(f"{p.name:<5}{'Pf':<22}{p.Pf:>12.4f}")
+            lines.append(f"{p.name:<5}{label:<22}{model_value:>12.4f}{table_value:>12.4f}{diff:>+8.2f}%")
         lines.append(f"{p.name:<5}{'lead [mm]':<22}{p.lead_m * 1e3:>12.4f}")
         lines.append(f"{p.name:<5}{'kt [N m/A]':<22}{p.kt:>12.5f}")
         lines.append(f"{p.name:<5}{'current limit [A]':<22}{p.current_limit_A:>12.3f}"
@@ -120,7 +126,8 @@ def summary(report: RunReport) -> str:
     gains = f"gains {d['preset']}, " if d["controller"] in PAPER_CONTROLLERS else ""
     head = (f"{d['controller']} in {d['scenario']} on '{d['trajectory']}', "
             f"{report.simulated_s:.3f} s simulated, d = {', '.join(f'{f:g}' for f in d['disturbance_N'])} N, "
-            f"{gains}profile {d['profile']}, status {report.status}")
+            f"{gains}profile {d['profile']}, status {report.status}\n"
+            f"model {d['model']['path']} (sha256 {d['model']['sha256'][:12]}), parameters {_params_text(d)}")
     cols = (("max|e| um", "max_abs_error_m", 1e6), ("mean|e| um", "mean_abs_error_m", 1e6),
             ("rms(e) um", "rms_error_m", 1e6), ("table max um", "table_max_abs_error_m", 1e6),
             ("table mean um", "table_mean_abs_error_m", 1e6), ("std(u) N", "input_std_N", 1.0),
@@ -132,6 +139,12 @@ def summary(report: RunReport) -> str:
     lines.append(f"total energy: electrical {report.energy_J('electrical'):.3f} J (without regeneration "
                  f"{report.energy_J('no_regen'):.3f} J), motion eq. (31) {report.energy_J('motion'):.3f} J")
     return "\n".join(lines)
+
+
+def _params_text(description: dict) -> str:
+    """The parameter file of a run, and what it is layered on (twin.sim.params.load_params)."""
+    path = description["params"]["path"]
+    return path if Path(path).resolve() == DEFAULT_PARAMS_FILE.resolve() else f"{path} on the shipped file"
 
 
 def _cell(value: float | None, scale: float) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -127,3 +128,18 @@ def test_the_example_notebook_runs():
                           cwd=REPO, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "below ASMC's" in proc.stdout and proc.stdout.count("\n") > 10
+
+
+def test_the_docstring_examples_run():
+    """Every ``Example::`` of the API, in the order a reader meets them, runs as written (each may use
+    the names the ones before it made)."""
+    namespace = {"twin": twin}
+    for name in ("config", "variants", "simulate", "simulate_many", "Result"):
+        block = getattr(api, name).__doc__.split("Example::", 1)[1]
+        code = []
+        for line in block.splitlines()[1:]:
+            if line.strip() and not line.startswith(" " * 8):
+                break
+            code.append(line)
+        source = textwrap.dedent("\n".join(code))
+        exec(compile(source, f"twin.api.{name} example", "exec"), namespace)

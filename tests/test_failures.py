@@ -239,11 +239,12 @@ BAD_INPUTS = {
 @pytest.mark.parametrize("case", list(BAD_INPUTS))
 def test_bad_input_is_one_line_status_2_and_leaves_no_outputs(tmp_path, case):
     """Every bad input: exit 2, one line naming the problem, no traceback, and none of the
-    requested outputs (metrics, Rerun, MCAP) written."""
+    requested outputs (metrics, Rerun, MCAP, time series) written."""
     make_args, message = BAD_INPUTS[case]
-    outputs = [tmp_path / "m.json", tmp_path / "run.rrd", tmp_path / "run.mcap"]
+    outputs = [tmp_path / "m.json", tmp_path / "run.rrd", tmp_path / "run.mcap", tmp_path / "series.parquet"]
     args = make_args(tmp_path)
-    recording = [] if "--describe" in args else ["--rrd", str(outputs[1]), "--mcap", str(outputs[2])]
+    recording = [] if "--describe" in args else ["--rrd", str(outputs[1]), "--mcap", str(outputs[2]),
+                                                 "--timeseries", str(outputs[3])]
     proc = run_cli("--metrics-json", str(outputs[0]), *recording, *args)    # the case's own options win
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr

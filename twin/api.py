@@ -10,7 +10,7 @@ not load the simulator)::
     result.metric("max_abs_error_m", "x1")          # the metrics JSON's numbers, SI units
     result["x1/error_m"]                            # a signal over the run: a numpy array
     frame = result.to_pandas()                      # every signal, one row per control period
-    sweep = twin.simulate_many(twin.variants(cfg, mass=[0.9, 1.0, 1.1]))
+    sweep = twin.simulate_many(twin.variants(cfg, inertia=[0.9, 1.0, 1.1]))
 
 The signals are named as in ``python -m twin.run --timeseries`` and in Rerun (twin.record.timeseries):
 ``sim_time_s``, ``x1/error_m``, ``x1/force_cmd_N``, ``x1/ctrl/k_hat_1_s``, ``energy/total_J``, ...
@@ -48,11 +48,11 @@ def config(base: RunConfig | None = None, /, **fields) -> RunConfig:
     simulation) with ``fields`` changed.
 
     Friendlier than RunConfig itself: paths may be strings, ``disturbance_N`` one force for both axes,
-    ``variation`` a mapping (``{"mass": 1.1, "gain.k": 0.9}``). Nothing is loaded or checked until it runs.
+    ``variation`` a mapping (``{"inertia": 1.1, "gain.k": 0.9}``). Nothing is loaded or checked until it runs.
 
     Example::
 
-        cfg = twin.config(controller="asmc", duration_s=0.5, disturbance_N=10.0, variation={"mass": 1.2})
+        cfg = twin.config(controller="asmc", duration_s=0.5, disturbance_N=10.0, variation={"inertia": 1.2})
 
     Raises:
         ParameterError: a field RunConfig does not have.
@@ -77,12 +77,12 @@ def variants(base: RunConfig, grid: Mapping[str, Iterable[float]] | None = None,
              **factors: Iterable[float]) -> list[RunConfig]:
     """Every combination of the variations ``grid`` and ``factors`` (name -> values) on ``base``, the last
     name varying fastest: what :func:`simulate_many` runs as one batch. Names as in ``twin.sweep --vary``
-    (``mass``, ``friction``, ``damping``, ``stiffness``, ``gain.<name>``, ``const.<name>``, ``disturbance_N``);
-    names with a dot go in ``grid``.
+    (``inertia``, ``carriage_mass``, ``rotor_inertia``, ``friction``, ``damping``, ``stiffness``,
+    ``gain.<name>``, ``const.<name>``, ``disturbance_N``); names with a dot go in ``grid``.
 
     Example::
 
-        configs = twin.variants(cfg, {"gain.k": [0.5, 1.0]}, mass=np.linspace(0.8, 1.2, 5))   # 10 configs
+        configs = twin.variants(cfg, {"gain.k": [0.5, 1.0]}, inertia=[0.8, 0.9, 1.0, 1.1, 1.2])   # 10 configs
     """
     axes = {**(grid or {}), **factors}
     names = list(axes)

@@ -541,10 +541,12 @@ def test_a_signal_while_a_command_starts_is_one_line(tmp_path, command, sig, sta
                                 env={**os.environ, "PYTHONPATH": str(REPO)}, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.PIPE, text=True)
         time.sleep(delay_s)
+        if proc.poll() is not None:         # it finished before the signal (--help, a short run): a clean end
+            assert proc.returncode == 0, (delay_s, proc.stderr.read())
+            proc.stderr.close()
+            continue
         proc.send_signal(sig)
         _, stderr = proc.communicate(timeout=120)
-        if proc.returncode == 0 and command in ("frf", "identify", "calibrate"):
-            continue                        # --help finished before the signal came
         assert proc.returncode == status, (delay_s, stderr)
         lines = [line for line in stderr.splitlines() if not line.startswith(f"{command}: ")]   # progress
         assert len(lines) == 1 and "interrupted by" in lines[0] and "Traceback" not in stderr, (delay_s, stderr)

@@ -273,14 +273,18 @@ def raise_terminated(signum, frame):
 
 def command_signals() -> Callable[[], None]:
     """Make SIGTERM end a command as Ctrl-C does (twin.errors.Terminated) and Ctrl-C raise
-    KeyboardInterrupt; return the function that puts the SIGTERM handler back.
+    KeyboardInterrupt; return the function that puts both handlers back.
 
     A shell starts background jobs with SIGINT ignored, and Python then keeps it ignored: this makes
     `kill -INT` (and Ctrl-C) end a command wherever it was started.
     """
-    previous = signal.signal(signal.SIGTERM, raise_terminated)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    return lambda: signal.signal(signal.SIGTERM, previous)
+    previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, raise_terminated),
+                signal.SIGINT: signal.signal(signal.SIGINT, signal.default_int_handler)}
+
+    def restore() -> None:          # both: a Ctrl-C after the command's work is the start-up handler's again
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    return restore
 
 
 def guarded(prog: str, body: Callable[[], int], interrupted: str = "") -> int:

@@ -584,3 +584,34 @@ def test_a_recording_folder_removed_during_the_run_is_named_and_the_metrics_stil
     lines = stderr.strip().splitlines()
     assert len(lines) == 2 and all(f"folder {out} was removed during the run" in line for line in lines), lines
     assert sorted(p.name for p in out.iterdir()) == ["m.json"]      # no half file came back with the folder
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_as_a_recorded_run_finishes_is_never_lost(tmp_path, sig, status):
+    """SIGINT or SIGTERM at moments spread over a recorded run's end (the last periods, the sinks
+    closing, the metrics written): 130/143 and one line each time, never exit 0 unless the command
+    had already ended; the recordings stay readable."""
+    outputs = {"--rrd": tmp_path / "r.rrd", "--mcap": tmp_path / "r.mcap", "--metrics-json": tmp_path / "m.json"}
+    command = [sys.executable, "-m", "twin.run", "--duration", "1.0",
+               *(arg for option, path in outputs.items() for arg in (option, str(path)))]
+    start = time.monotonic()
+    subprocess.run(command, cwd=REPO, capture_output=True, timeout=120, check=True)
+    whole_s = time.monotonic() - start
+    signalled = 0
+    for fraction in (0.55, 0.65, 0.75, 0.8, 0.85, 0.9, 0.95):
+        proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(fraction * whole_s)
+        if proc.poll() is not None:
+            assert proc.returncode == 0
+            proc.stderr.close()
+            continue
+        proc.send_signal(sig)
+        _, stderr = proc.communicate(timeout=120)
+        signalled += 1
+        lines = stderr.strip().splitlines()
+        assert proc.returncode == status and len(lines) == 1 and "interrupted by" in lines[0], (fraction, stderr)
+        from mcap.reader import make_reader
+        with outputs["--mcap"].open("rb") as fh:
+            assert make_reader(fh).get_summary() is not None
+    assert signalled >= 3

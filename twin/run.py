@@ -197,6 +197,7 @@ def main(argv: list[str] | None = None) -> int:
                                frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port,
                                bind=args.bind)
     restore_signals = command_signals()
+    report: RunReport | None = None
     try:
         if args.timeseries is not None:
             timeseries_format(args.timeseries)
@@ -239,8 +240,9 @@ def main(argv: list[str] | None = None) -> int:
     except TwinError as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt as exc:    # a signal outside the loop (while loading): nothing ran
-        print(f"{parser.prog}: interrupted by {getattr(exc, 'signal_name', 'SIGINT')} before the run", file=sys.stderr)
+    except KeyboardInterrupt as exc:    # a signal outside the loop: while loading (nothing ran), or after it
+        when = "before the run" if report is None else "after the run, before its metrics were written"
+        print(f"{parser.prog}: interrupted by {getattr(exc, 'signal_name', 'SIGINT')} {when}", file=sys.stderr)
         return EXIT_SIGNAL[getattr(exc, "signal_name", "SIGINT")]
     finally:
         restore_signals()
@@ -254,6 +256,10 @@ def main(argv: list[str] | None = None) -> int:
     if report.status == "interrupted":
         print(f"{parser.prog}: {report.message}", file=sys.stderr)
         return EXIT_SIGNAL[report.signal or "SIGINT"]
+    if report.signal is not None:       # it came after the last period: the run and its outputs are whole
+        print(f"{parser.prog}: interrupted by {report.signal} as the run finished; its outputs are complete "
+              f"(status {report.status})", file=sys.stderr)
+        return EXIT_SIGNAL[report.signal]
     if not report.ok:
         print(f"{parser.prog}: error: {report.message}", file=sys.stderr)
         return EXIT_RUN_FAILED

@@ -340,9 +340,9 @@ class Sweep:
         self.values[n, start] = [(variant, metric_value(r, self.args.metric)) for _, _, variant, r in rows]
         self.done += len(done)
         self._progress()
-        if len(done) < len(reports):
+        if any(r.signal for r in reports):      # stopped by a signal, or one came as the chunk finished
             stop = KeyboardInterrupt()
-            stop.signal_name = next(r.signal for r in reports if r.status == "interrupted") or "SIGINT"
+            stop.signal_name = next(r.signal for r in reports if r.signal)
             raise stop
 
     def _progress(self) -> None:

@@ -24,6 +24,7 @@ run still leaves complete recordings.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import signal
 import threading
@@ -70,7 +71,8 @@ class RunResult:
         status: ``"ok"``, ``"diverged"`` or ``"interrupted"``.
         steps: control periods completed and recorded.
         message: what went wrong (empty when ok).
-        signal: the signal that interrupted the run (``"SIGINT"``, ``"SIGTERM"``), if any.
+        signal: the signal that interrupted the run (``"SIGINT"``, ``"SIGTERM"``), if any; with a status
+            other than ``"interrupted"``, one that came after the last period, while the sinks closed.
     """
 
     status: str
@@ -141,10 +143,11 @@ def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller],
     """
     loop = ClosedLoop(plants, controllers, drive, sensor, trajectory, disturbances_N, sinks, infos, period_s,
                       block_steps, threads, snapshots)
-    try:
-        loop.advance(round(duration_s / period_s))
-    finally:
-        results = loop.close()
+    with loop.deferring_signals():      # also between the last period and the closing of the sinks
+        try:
+            loop.advance(round(duration_s / period_s))
+        finally:
+            results = loop.close()
     return results
 
 
@@ -176,9 +179,14 @@ class ClosedLoop:
         self._stop: list[str] = []      # the signal that stopped the run, if any
         self._failure = ""              # a control law's arithmetic failure, if any
         self._results: list[RunResult] | None = None
-        for variant_sinks, info in zip(sinks, infos):
-            for sink in variant_sinks:
-                sink.open(self._run.columns, dict(info))
+        with self.deferring_signals():  # a signal while the sinks open (a writer starts): a run of 0 periods
+            for variant_sinks, info in zip(sinks, infos):
+                for sink in variant_sinks:
+                    sink.open(self._run.columns, dict(info))
+
+    def deferring_signals(self):
+        """A context in which SIGINT and SIGTERM only stop the run at its next period (noted, not raised)."""
+        return signals_stop_the_loop(self._stop, self._run.stop_flag)
 
     @property
     def running(self) -> bool:
@@ -196,7 +204,7 @@ class ClosedLoop:
         ``block_steps``, the rows to the sinks; return :attr:`running`. SIGINT and SIGTERM stop
         the run at the next period while this runs."""
         run = self._run
-        with signals_stop_the_loop(self._stop, run.stop_flag), run.threads(), mujoco_warnings_captured():
+        with self.deferring_signals(), run.threads(), mujoco_warnings_captured():
             try:
                 end = self.period + n_periods
                 while self.running and self.period < end:
@@ -214,12 +222,16 @@ class ClosedLoop:
         """End the run (once; later calls return the same): each variant's result, in order, and
         every sink closed with its status, a signal meanwhile only noted."""
         if self._results is None:
-            with signals_stop_the_loop(self._stop, self._run.stop_flag):
+            with self.deferring_signals():
                 results = self._run.results(self._stop[0] if self._stop else None, self._failure)
                 self._results = results
                 for result, variant_sinks in zip(results, self.sinks):
                     for sink in variant_sinks:
                         sink.close(result.status)
+            if self._stop and not any(r.signal for r in results):
+                # The signal came after the last period, while the sinks closed: the run is whole, but the
+                # caller must still learn of the signal (a command then ends with 130/143, never 0).
+                self._results = [dataclasses.replace(r, signal=self._stop[0]) for r in results]
         return self._results
 
 

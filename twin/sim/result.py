@@ -64,7 +64,8 @@ class RunReport:
             often: SATURATED_FRACTION_LIMIT), ``"diverged"`` or ``"interrupted"``.
         message: what went wrong (empty when ok).
         periods: control periods completed and recorded.
-        signal: the signal that interrupted the run, if any.
+        signal: the signal that interrupted the run, if any (with a status other than ``"interrupted"``,
+            one that came as the run finished: the run is whole, the command still ends as interrupted).
         axes: axis name -> its metrics.
         series: the recorded columns over the run (name -> array), when the run kept them.
     """
@@ -85,7 +86,7 @@ class RunReport:
         """Raise the signal that interrupted this run (KeyboardInterrupt, or Terminated for SIGTERM), for
         callers that run a simulation as one step of their own work: the loop takes the signal to end
         the run cleanly, and the caller must not carry on as if nothing had happened."""
-        if self.status == "interrupted":
+        if self.signal is not None:     # also one that came as the run finished: the caller stops all the same
             raise Terminated() if self.signal == "SIGTERM" else KeyboardInterrupt()
 
     @property

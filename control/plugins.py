@@ -41,6 +41,10 @@ from typing import ClassVar, Protocol, runtime_checkable
 
 from control.base import AxisController, Controller, NominalAxis
 
+USER_CODE_ERRORS = (Exception, SystemExit, GeneratorExit)
+"""What a user's module, constructor or law may raise of its own doing, each named in one line (a
+KeyboardInterrupt while it loads may be a real Ctrl-C, and stays one)."""
+
 ENTRY_POINT_GROUP = "feed_drive_twin.controllers"
 """The entry-point group whose names an installed package's controllers are selected by."""
 
@@ -124,7 +128,7 @@ class Plugin:
         """A new law for ``axis`` (raises PluginError if the constructor raises)."""
         try:
             return self.cls(axis, **self.parameters)
-        except Exception as exc:    # a user's constructor may raise anything: name it in one line
+        except USER_CODE_ERRORS as exc:    # a user's constructor may raise anything: name it in one line
             raise PluginError(f"{self.spec}: building the law of axis {axis.axis} raised {_error(exc)}") from None
 
 
@@ -156,7 +160,7 @@ def load(spec: str) -> Plugin:
                               "names, MODULE:CLASS or path/to/file.py:CLASS)")
         try:
             cls = entry.load()
-        except Exception as exc:    # the installed package's import may raise anything
+        except USER_CODE_ERRORS as exc:    # the installed package's import may raise anything
             raise PluginError(f"{spec}: loading the entry point {entry.value} raised {_error(exc)}") from None
     return _checked(spec, cls)
 
@@ -170,7 +174,7 @@ def _import(spec: str, module: str):
         return importlib.import_module(module)
     except ModuleNotFoundError as exc:
         raise PluginError(f"{spec}: no module named '{exc.name or module}'") from None
-    except Exception as exc:        # the module's own code raised while importing
+    except USER_CODE_ERRORS as exc:        # the module's own code raised while importing
         raise PluginError(f"{spec}: importing {module} raised {_error(exc)}") from None
 
 
@@ -185,7 +189,7 @@ def _file_module(spec: str, path: Path):
     sys.modules[name] = module      # dataclasses and pickling look the module up by name
     try:
         module_spec.loader.exec_module(module)
-    except Exception as exc:        # the file's own code (or a syntax error) raised while loading
+    except USER_CODE_ERRORS as exc:        # the file's own code (or a syntax error) raised while loading
         del sys.modules[name]
         raise PluginError(f"{spec}: loading {path} raised {_error(exc)}") from None
     return module
@@ -290,7 +294,8 @@ class PluginAxis(AxisController):
         try:
             u = _force(self.law.update(t_s, x_r, v_r, a_r, x, v))
             self._signals = self._read_signals()
-        except Exception as exc:    # a user's law may raise anything: stop the run, name it, keep the rows
+        except BaseException as exc:    # a user's law may raise anything, sys.exit() too: stop the run, name
+            # it, keep the rows (the loop defers the signals while it runs: a KeyboardInterrupt here is the law's)
             self.error, self._failed_at_s = exc, t_s
             self._signals = self._nan_signals
             return math.nan

@@ -35,6 +35,19 @@ LAWS = textwrap.dedent('''
                 raise RuntimeError("gain table exhausted\\nsecond line")
             return super().update(t_s, x_r, v_r, a_r, x, v)
 
+    class ExitsAtATenth(PDFeedforward):
+        error = SystemExit
+        def update(self, t_s, x_r, v_r, a_r, x, v):
+            if t_s >= 0.1:
+                raise self.error(3)
+            return super().update(t_s, x_r, v_r, a_r, x, v)
+
+    class InterruptsAtATenth(ExitsAtATenth):
+        error = KeyboardInterrupt
+
+    class ClosesAtATenth(ExitsAtATenth):
+        error = GeneratorExit
+
     class NaNAfterATenth(PDFeedforward):
         def update(self, t_s, x_r, v_r, a_r, x, v):
             return math.nan if t_s >= 0.1 else super().update(t_s, x_r, v_r, a_r, x, v)
@@ -181,6 +194,18 @@ def test_a_law_that_raises_stops_the_run_there_naming_itself_with_the_rows_so_fa
                               "RuntimeError: gain table exhausted")
     assert report.periods == round(0.1 / CONTROL_PERIOD_S) == len(report.series["time_s"])
     assert all(math.isfinite(v) for v in report.series["x1/force_cmd_N"])
+
+
+@pytest.mark.parametrize(("law", "raised"), [("ExitsAtATenth", "SystemExit"),
+                                            ("InterruptsAtATenth", "KeyboardInterrupt"),
+                                            ("ClosesAtATenth", "GeneratorExit")])
+def test_a_law_that_exits_or_interrupts_is_its_own_failure_not_the_commands(laws, law, raised):
+    """sys.exit(), a KeyboardInterrupt or a GeneratorExit raised inside update is the law's failure like any
+    other (no signal came: the loop defers the real ones), never an exit of the command or an interrupt."""
+    spec = f"{laws}:{law}"
+    report = run(prepare(_short(spec)))
+    assert report.status == "diverged" and report.signal is None
+    assert report.message == f"{spec} failed in update at t = 0.1000 s (axis x1): {raised}: 3"
 
 
 def test_a_law_that_returns_nan_is_a_divergence(laws):

@@ -143,3 +143,9 @@ def test_the_docstring_examples_run():
             code.append(line)
         source = textwrap.dedent("\n".join(code))
         exec(compile(source, f"twin.api.{name} example", "exec"), namespace)
+
+
+def test_a_plant_mujoco_warns_about_raises_the_twins_error_and_prints_nothing(capfd):
+    with pytest.raises(TwinError, match="MuJoCo warns about this model: Inertia matrix"):
+        twin.simulate(twin.config(variation={"inertia": 1e-12}, duration_s=0.05))
+    assert capfd.readouterr().err == ""

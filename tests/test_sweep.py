@@ -122,3 +122,13 @@ def test_a_sweep_of_100000_samples_shows_its_progress_within_a_second_and_keeps_
     assert [int(r["variant"]) for r in rows] == list(range(len(rows)))
     assert all(r["status"] == "ok" for r in rows)
     assert f"the {len(rows)} of 100000 runs finished are written" in errors[0]
+
+
+@pytest.mark.slow
+def test_a_variant_mujoco_warns_about_is_refused_by_name_and_nothing_is_printed_raw(tmp_path):
+    proc = cli("twin.sweep", "--vary", "inertia=1e-12,1", "--duration", "0.05", "--out", str(tmp_path / "s.csv"),
+               cwd=tmp_path)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert "variant 0 (inertia=1e-12)" in lines[0] and "MuJoCo warns about this model: Inertia matrix" in lines[0]
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and not (tmp_path / "s.csv").exists()

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from twin.errors import ParameterError
-from twin.plant.feed_drive import AXES, LUGRE_LEVELS, passive_elements
+from twin.plant.feed_drive import AXES, LUGRE_LEVELS, passive_elements, warnings_refused
 
 PLANT_FACTORS = {
     "inertia": "Je as a whole: the mass and inertia of every body and the armature of every joint, so that "
@@ -101,7 +101,9 @@ def apply_plant_factors(model: mujoco.MjModel, factors: Mapping[str, float]) -> 
     """Scale ``model``'s fields in place and recompute its derived constants (as the compiler would)."""
     for name, values in plant_fields(model, factors).items():
         getattr(model, name)[:] = values
-    mujoco.mj_setConst(model, mujoco.MjData(model))
+    described = ", ".join(f"{name}={value:g}" for name, value in factors.items())
+    with warnings_refused(f"the plant with {described}"):
+        mujoco.mj_setConst(model, mujoco.MjData(model))
 
 
 def variation_names(gain_names: tuple[str, ...], constant_names: tuple[str, ...]) -> list[str]:

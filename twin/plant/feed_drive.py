@@ -89,6 +89,23 @@ def mujoco_warnings_captured():
         mujoco.set_mju_user_warning(previous)
 
 
+@contextlib.contextmanager
+def warnings_refused(source: str):
+    """Work on a model outside the loop (loading it, applying a variant's factors, deriving its constants):
+    a MuJoCo warning there means a model that cannot run (an inertia too small to invert, a NaN), so it is
+    refused by name (ModelError), never printed raw or logged to MUJOCO_LOG.TXT."""
+    texts: list[str] = []
+    previous = getattr(_THIS_THREAD, "flag", None), getattr(_THIS_THREAD, "texts", None)
+    with mujoco_warnings_captured():
+        flag_warnings_here(None, texts)
+        try:
+            yield
+        finally:
+            flag_warnings_here(*previous)
+    if texts:
+        raise ModelError(f"{source}: MuJoCo warns about this model: {texts[0]}")
+
+
 MAX_SUBSTEPS = 100
 """Most physics steps per control period (a 2 us timestep): beyond, a minute of simulation takes hours."""
 COUPLING_TOLERANCE_M = 1e-9
@@ -183,7 +200,10 @@ def load_model(path: str | Path) -> mujoco.MjModel:
     if not path.is_file():
         raise ModelError(f"{path}: model file not found")
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        with warnings_refused(str(path)):
+            return mujoco.MjModel.from_xml_path(str(path))
+    except ModelError:
+        raise
     except Exception as exc:  # mujoco raises ValueError with the XML parser's message
         raise ModelError(f"{path}: cannot load MJCF: {_one_line(exc)}") from None
 
@@ -365,7 +385,8 @@ class FeedDrive:
         _check_physical(self.model, self._index, source)
         self._lump_rigid_friction()
         self.data = mujoco.MjData(self.model)
-        self.params = self._derive_params()
+        with warnings_refused(source):
+            self.params = self._derive_params()
         self._rotor_qpos = [ix.rotor_qpos for ix in self._index]
         self._rotor_dof = [ix.rotor_dof for ix in self._index]
         self._slide_qpos = [ix.slide_qpos for ix in self._index]
@@ -388,8 +409,9 @@ class FeedDrive:
         were edited in place (MuJoCo 4 only sees an edited ``body_inertia`` after ``mj_setConst``)."""
         self._lump_rigid_friction()
         self.data = mujoco.MjData(self.model)
-        mujoco.mj_setConst(self.model, self.data)
-        self.params = self._derive_params()
+        with warnings_refused(f"{self.path} with the variant's factors"):
+            mujoco.mj_setConst(self.model, self.data)
+            self.params = self._derive_params()
         self.reset()
 
     def _lump_rigid_friction(self) -> None:

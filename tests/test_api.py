@@ -3,6 +3,7 @@ and signals of a run, batches giving what single runs give, the example notebook
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import textwrap
@@ -149,3 +150,13 @@ def test_a_plant_mujoco_warns_about_raises_the_twins_error_and_prints_nothing(ca
     with pytest.raises(TwinError, match="MuJoCo warns about this model: Inertia matrix"):
         twin.simulate(twin.config(variation={"inertia": 1e-12}, duration_s=0.05))
     assert capfd.readouterr().err == ""
+
+
+@pytest.mark.parametrize(("fields", "says"), [({"seed": -1}, "seed must be a non-negative integer"),
+                                              ({"seed": 1.5}, "seed must be a non-negative integer"),
+                                              ({"duration_s": "0.1"}, "duration_s must be finite numbers"),
+                                              ({"disturbance_N": (math.nan, 1.0)}, "disturbance_N must be finite"),
+                                              ({"delay_steps": 3}, "delay_steps must be 0 or 1")])
+def test_a_field_of_the_wrong_kind_raises_the_twins_error(fields, says):
+    with pytest.raises(TwinError, match=says):
+        twin.simulate(twin.config(**fields))

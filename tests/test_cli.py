@@ -99,3 +99,12 @@ def test_trajectory_beyond_travel_is_refused(tmp_path):
     csv.write_text("t,x1,x2\n" + "".join(f"{k * 1e-3:.3f},{k * 1e-3:.4f},0\n" for k in range(301)))
     proc = run_cli("--trajectory", str(csv))
     assert proc.returncode == 2 and "beyond its travel" in proc.stderr
+
+
+@pytest.mark.parametrize(("value", "forces"), [("-30,-20", [-30.0, -20.0]), ("-1.5e1", [-15.0, -15.0]),
+                                               ("30,-20", [30.0, -20.0]), ("-.5,-2e-1", [-0.5, -0.2])])
+def test_a_disturbance_may_start_with_a_negative_force(tmp_path, value, forces):
+    out = tmp_path / "m.json"
+    proc = run_cli("--duration", "0.01", "--disturbance", value, "--metrics-json", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(out.read_text())["disturbance_N"] == forces

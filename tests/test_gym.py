@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
 import runpy
 import sys
 from pathlib import Path
@@ -134,6 +135,16 @@ def test_bad_arguments_are_refused_by_name():
         twin_gym.FeedDriveEnv(base="pid")
     with pytest.raises(ParameterError, match="frame_skip"):
         twin_gym.FeedDriveEnv(frame_skip=0)
+
+
+@pytest.mark.parametrize("action", [[math.nan, 0.0], [[0.0, 0.0]], [0.0]])
+def test_an_action_that_is_not_two_forces_is_refused(action):
+    """A NaN cannot be clipped to the drive's limits (it would be a divergence); a wrong shape is a bug."""
+    env = twin_gym.FeedDriveEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="an action is 2 forces in N"):
+        env.step(np.array(action))
+    env.step(np.array([np.inf, -np.inf]))       # infinities are clipped, as any force beyond the box
 
 
 def test_without_gymnasium_the_import_names_the_extra(monkeypatch):

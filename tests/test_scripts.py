@@ -136,4 +136,4 @@ def test_a_reproduction_that_fails_at_the_end_leaves_nothing_half_written(tmp_pa
     assert reproduce.main(["--duration", "0.01", "--seeds", "1", "--processes", "1", "--no-progress",
                            "--out", str(out)]) == 2
     assert "No space left on device" in capsys.readouterr().err
-    assert list(out.iterdir()) == []
+    assert not out.exists()             # it made the folder: nothing written leaves no empty folder either

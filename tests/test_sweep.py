@@ -55,7 +55,7 @@ def test_a_monte_carlo_sweep_is_reproducible_from_its_seed(tmp_path):
     (["--vary", "inertia=0.5:1.5"], "needs --samples"),
     (["--vary", "inertia=0.5:1.5", "--samples", "0"], "--samples must be"),
     (["--vary", "inertia=1,2", "--vary", "inertia=3"], "given twice"),
-    (["--vary", "gain.k=2", "--controller", "cascade"], "the cascade has none"),
+    (["--vary", "gain.k=2", "--controller", "cascade"], "the controller cascade has none"),
     (["--vary", "gain.nope=2"], "unknown variation 'gain.nope'"),
     (["--vary", "inertia=1", "--threads", "-1"], "--threads"),
     (["--vary", "inertia=1", "--batch-size", "0"], "--batch-size"),

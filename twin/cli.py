@@ -7,6 +7,7 @@ import argparse
 import json
 import math
 import os
+import re
 import signal
 import stat
 import sys
@@ -22,6 +23,10 @@ from twin.plant.profiles import PROFILES
 from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS
 from twin.reference.trajectory import NAMED
 
+_NUMBER = r"-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+NEGATIVE_NUMBERS = re.compile(rf"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,{_NUMBER})*$")
+"""A command-line word that is a negative number or a comma-separated list starting with one."""
+
 EXIT_USAGE = 2
 """Exit status of every user error (bad option, file, model, parameter)."""
 EXIT_RUN_FAILED = 1
@@ -31,10 +36,14 @@ EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line (no usage dump) and options are never abbreviated."""
+    """argparse, but a usage error is one line (no usage dump), options are never abbreviated, and a
+    value that is a list of numbers starting with a negative one (``--disturbance -30,-20``, ``-1.5e1``)
+    is a value, not an unknown option: argparse's own test of a negative number (its private
+    ``_negative_number_matcher``, replaced here) knows only ``-30`` and ``-1.5``."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, allow_abbrev=False, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBERS
 
     def error(self, message: str):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
@@ -100,8 +109,7 @@ def add_condition_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=positive("seconds"), default=None, metavar="S",
                    help="simulated time in s (default: the trajectory's; past its end the reference holds)")
     p.add_argument("--disturbance", type=forces, default=None, metavar="N[,N]",
-                   help="external disturbance d per axis in N, eq. (3) sign; a negative first value needs '=' "
-                        "(--disturbance=-10,5) (default: the scenario's)")
+                   help="external disturbance d per axis in N, eq. (3) sign (default: the scenario's)")
     p.add_argument("--preset", default=None, metavar="NAME",
                    help="gain table of the sliding-mode controllers: sim (Table 2), experiment (Table 3) "
                         "(default: the scenario's)")
@@ -198,7 +206,7 @@ def condition_inputs(args: argparse.Namespace) -> dict[str, Path | None]:
     the model, the parameter file (the shipped one by default) and a CSV trajectory."""
     trajectory = args.trajectory
     return {"--model": args.model, "--params": args.params or DEFAULT_PARAMS_FILE,
-            "--trajectory": Path(trajectory) if trajectory and trajectory.lower().endswith(".csv") else None}
+            "--trajectory": Path(trajectory) if trajectory and trajectory not in NAMED else None}
 
 
 def check_output_path(path: Path) -> None:

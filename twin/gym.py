@@ -215,8 +215,11 @@ class FeedDriveEnv(gym.Env):
         """Run the next ``frame_skip`` periods with ``action`` [N per axis] (clipped to the drive's limits)."""
         if self._loop is None:
             raise RuntimeError(f"{ENV_ID}: call reset() before step() (and after an episode has ended)")
-        self._agent.force_N[:] = np.clip(np.asarray(action, dtype=float), self.action_space.low,
-                                         self.action_space.high)
+        force = np.asarray(action, dtype=float)
+        if force.shape != self.action_space.shape or np.isnan(force).any():
+            raise ValueError(f"{ENV_ID}: an action is {self.action_space.shape[0]} forces in N, not NaN; "
+                             f"got {action!r}")     # a NaN cannot be clipped: it would be a divergence
+        self._agent.force_N[:] = np.clip(force, self.action_space.low, self.action_space.high)
         loop = self._loop
         loop.advance(min(self.frame_skip, self._periods - loop.period))
         rows = self._rows.take()

@@ -71,6 +71,7 @@ def _reproduce(args: argparse.Namespace, argv: list[str] | None) -> int:
     """The runs, the figures and the report (a diverged run is a SimulationError: exit 1)."""
     start = time.perf_counter()
     command = " ".join(["python -m twin.reproduce", *(sys.argv[1:] if argv is None else argv)])
+    created = not args.out.exists()
     try:
         args.out.mkdir(parents=True, exist_ok=True)
         if not os.access(args.out, os.W_OK):
@@ -93,7 +94,11 @@ def _reproduce(args: argparse.Namespace, argv: list[str] | None) -> int:
             os.replace(staged / "results.md", args.out / "results.md")
     except OSError as exc:
         raise TwinError(f"{exc.filename or args.out}: {exc.strerror or exc}") from None
+    finally:
+        if created and args.out.is_dir() and not any(args.out.iterdir()):
+            args.out.rmdir()            # "nothing written" leaves no empty folder either
     return 0
+
 
 if __name__ == "__main__":
     run_command(main)

@@ -43,9 +43,11 @@ def results_text(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "scenario": sc, "circle_table": "\n".join(circle_table(r, sc)),
         "circle_image": f"![circle, {sc}]({_relative(figs[f'circle-{sc}'], out_dir)})"}) for sc in CIRCLE_SCENARIOS]
     calibrated = render("calibrated", calibrated_fields(r, seeds)) if r.calibrated else render("calibrated_missing", {})
+    reduced = bool(reduced_banner(duration_s, seeds))
     return render("results", {**results_fields(r, figs, out_dir, command, wall_s, seeds),
                               "reduced_banner": reduced_banner(duration_s, seeds),
-                              "what_changed": render("what_changed", what_changed_fields(r)),
+                              # what changed compares full runs: a reduced run's numbers are not comparable
+                              "what_changed": "" if reduced else render("what_changed", what_changed_fields(r)),
                               "circle_sections": "\n".join(circles), "calibrated": calibrated,
                               "machine": render("machine", machine_fields(r, seeds))})
 
@@ -54,7 +56,7 @@ def reduced_banner(duration_s: float | None, seeds: int) -> str:
     """The warning at the top of a report whose runs are shorter or fewer than the paper's ("" for a full run),
     with the blank lines around it."""
     cuts = ([f"every run cut to {duration_s:g} s of simulated time (--duration)"] if duration_s is not None else []) \
-        + ([f"{seeds} trials per controller instead of the paper's {PAPER_TRIALS} (--seeds)"]
+        + ([f"{seeds} trial{'s' if seeds != 1 else ''} per controller instead of the paper's {PAPER_TRIALS} (--seeds)"]
            if seeds != PAPER_TRIALS else [])
     if not cuts:
         return ""

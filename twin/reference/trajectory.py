@@ -384,10 +384,10 @@ def load_csv(path: str | Path) -> Trajectory:
 
 
 def get_trajectory(spec: str) -> Trajectory:
-    """A named trajectory, or a CSV file when ``spec`` ends in ``.csv``."""
+    """A named trajectory, or a CSV file: ``spec`` ends in ``.csv`` or names a file that exists."""
     if spec in NAMED:
         return NAMED[spec]()
-    if spec.lower().endswith(".csv"):
+    if spec.lower().endswith(".csv") or Path(spec).exists():
         return load_csv(spec)
     raise TrajectoryError(f"unknown trajectory '{spec}' (named: {', '.join(NAMED)}; or a FILE.csv)")
 

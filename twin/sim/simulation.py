@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import numbers
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -120,8 +121,22 @@ class Setup:
     excitation: Excitation | None = None
 
 
+def _check_types(config: RunConfig) -> None:
+    """Refuse field values of the wrong kind (a RunConfig built in Python gets no argparse): a seed that
+    is not a non-negative integer, a duration or a force that is not a finite number (ParameterError)."""
+    if isinstance(config.seed, bool) or not isinstance(config.seed, numbers.Integral) or config.seed < 0:
+        raise ParameterError(f"seed must be a non-negative integer, got {config.seed!r}")
+    for name, values in (("duration_s", () if config.duration_s is None else (config.duration_s,)),
+                         ("disturbance_N", config.disturbance_N or ())):
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) for v in values):
+            raise ParameterError(f"{name} must be finite numbers (s, N), got {getattr(config, name)!r}")
+    if config.delay_steps not in (None, 0, 1):
+        raise ParameterError(f"delay_steps must be 0 or 1, got {config.delay_steps!r}")
+
+
 def prepare(config: RunConfig) -> Setup:
     """Load and check the model, parameters and trajectory of ``config`` (raises TwinError)."""
+    _check_types(config)
     if config.scenario not in SCENARIOS:
         raise ParameterError(f"unknown scenario '{config.scenario}' (choose from {', '.join(SCENARIOS)})")
     scenario = SCENARIOS[config.scenario]
@@ -194,7 +209,7 @@ def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
         used = gains_of(setup.config.controller)
         if not used:
             raise ParameterError("gain variations scale the sliding-mode controllers' Table 2/3 gains; "
-                                 f"the {setup.config.controller} has none")
+                                 f"the controller {setup.config.controller} has none")
         unused = [k for k in values if k.startswith(GAIN_PREFIX) and k[len(GAIN_PREFIX):] not in used]
         if unused:
             raise ParameterError(f"{setup.config.controller} does not use {', '.join(unused)} (it uses "
@@ -204,7 +219,7 @@ def vary(setup: Setup, variation: Sequence[tuple[str, float]]) -> Setup:
     if any(k.startswith(CONSTANT_PREFIX) for k in values):
         if not gains_of(setup.config.controller):
             raise ParameterError("constant variations scale the sliding-mode controllers' open constants; "
-                                 f"the {setup.config.controller} has none")
+                                 f"the controller {setup.config.controller} has none")
         params = dataclasses.replace(params, smc=scale_constants(params.smc, values))
     if DISTURBANCE in values:
         disturbance = (values[DISTURBANCE],) * len(AXES)

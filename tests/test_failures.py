@@ -222,7 +222,11 @@ BAD_INPUTS = {
                           "alpha must be positive"),
     # options
     "serve and spawn": (lambda d: ["--serve", "--spawn"], "choose one"),
-    "describe and record": (lambda d: ["--describe", "--rrd", str(d / "x.rrd")], "drop the recording options"),
+    "describe and record": (lambda d: ["--describe", "--rrd", str(d / "x.rrd")],
+                            "drop the recording and metrics options"),
+    "describe and metrics": (lambda d: ["--describe"], "drop the recording and metrics options"),
+    "a Rerun file named .mcap": (lambda d: ["--rrd", str(d / "run.mcap")], "named like an MCAP file; name it *.rrd"),
+    "an MCAP file named .rrd": (lambda d: ["--mcap", str(d / "x.rrd")], "named like a Rerun file; name it *.mcap"),
     "negative duration": (lambda d: ["--duration", "-1"], "must be a positive"),
     "zero duration": (lambda d: ["--duration", "0"], "must be a positive"),
     "duration not a number": (lambda d: ["--duration", "ten"], "is not a number"),

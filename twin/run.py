@@ -189,9 +189,14 @@ def main(argv: list[str] | None = None) -> int:
     config = RunConfig(controller=args.controller, excitation=args.excitation, **condition_fields(args))
     if args.serve and args.spawn:
         parser.error("--serve and --spawn both host a viewer on the gRPC port; choose one")
-    if args.describe and (args.rrd or args.mcap or args.timeseries or args.serve or args.spawn
+    if args.describe and (args.rrd or args.mcap or args.timeseries or args.metrics_json or args.serve or args.spawn
                           or args.connect is not None):
-        parser.error("--describe runs nothing to record; drop the recording options")
+        parser.error("--describe runs nothing to record or measure; drop the recording and metrics options")
+    kinds = {".rrd": "a Rerun", ".mcap": "an MCAP"}
+    for option, path, own, other in (("--rrd", args.rrd, ".rrd", ".mcap"), ("--mcap", args.mcap, ".mcap", ".rrd")):
+        if path is not None and path.suffix.lower() == other:     # the other format's name: surely a slip
+            parser.error(f"{option} writes {kinds[own]} file, but {path} is named like {kinds[other]} file; "
+                         f"name it *{own}")
     options = RecordingOptions(rrd=args.rrd, mcap=args.mcap, serve=args.serve, connect=args.connect,
                                spawn=args.spawn, realtime=args.realtime, render=not args.no_render,
                                frame_hz=args.render_rate, grpc_port=args.grpc_port, web_port=args.web_port,

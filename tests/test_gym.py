@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import REPO
 
 gym = pytest.importorskip("gymnasium")
 
@@ -65,10 +66,12 @@ def test_the_same_seed_gives_the_same_episode_and_another_seed_another():
     assert obs_a.shape == (31, 8) and not np.array_equal(obs_a, obs_c)
 
 
-@pytest.mark.parametrize(("base", "duration_s"), [("asmcu", 1.1), ("cascade", 0.2)])
+@pytest.mark.parametrize(("base", "duration_s"), [("asmcu", 1.1), ("cascade", 0.2),
+                                               ("examples/pd_feedforward.py:PDFeedforward", 0.2)])
 def test_a_zero_action_is_the_runs_own_loop_to_the_last_bit(base, duration_s):
     """The episode at zero action against twin.run's run of the episode's config: every metric equal
-    (1.1 s: the metrics' blocks of 5000 periods and a last partial one), noise included."""
+    (1.1 s: the metrics' blocks of 5000 periods and a last partial one), noise included; a plug-in base too."""
+    base = str(REPO / base) if ":" in base else base
     env = twin_gym.FeedDriveEnv(base=base, config=RunConfig(scenario="paper-experiment", duration_s=duration_s))
     _, info = env.reset(seed=7)
     config = info["config"]

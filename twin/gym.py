@@ -30,7 +30,7 @@ except ModuleNotFoundError as exc:                   # the optional extra is not
         raise
     raise ModuleNotFoundError("twin.gym needs gymnasium: pip install 'feed-drive-twin[gym]'", name=exc.name) from None
 
-from control import CONTROLLERS
+from control import CONTROLLERS, plugins
 from control.base import AxisController, Controller
 from twin.errors import ParameterError
 from twin.plant.feed_drive import AXES, CONTROL_PERIOD_S
@@ -128,8 +128,9 @@ class FeedDriveEnv(gym.Env):
     """Tracking a trajectory with the two-axis feed drive, a force correction per axis every step.
 
     Args:
-        base: the controller whose command the action corrects (a name of control.CONTROLLERS), or
-            None: the action is the whole force command.
+        base: the controller whose command the action corrects (a name of control.CONTROLLERS or a
+            plug-in, as ``--controller`` takes it: docs/controllers.md), or None: the action is the whole
+            force command.
         trajectory: the episodes' trajectory: a name (twin.reference.trajectory.NAMED), a CSV path, or
             a sequence of them (each episode draws one with the environment's random generator);
             None: the scenario's.
@@ -146,7 +147,11 @@ class FeedDriveEnv(gym.Env):
                  config: RunConfig | None = None, frame_skip: int = 5, error_scale_m: float = 1e-6,
                  energy_weight: float = 1e-3):
         if base is not None and base not in CONTROLLERS:
-            raise ParameterError(f"unknown base controller '{base}' (choose from {', '.join(CONTROLLERS)}, or None)")
+            try:                # a plug-in (MODULE:CLASS, FILE.py:CLASS, an installed name) corrects as well
+                plugins.load(base)
+            except plugins.PluginError as exc:
+                raise ParameterError(f"unknown base controller '{base}' (choose from {', '.join(CONTROLLERS)}, "
+                                     f"a plug-in, or None): {exc}") from None
         if not (isinstance(frame_skip, int) and frame_skip >= 1):
             raise ParameterError(f"frame_skip must be a whole number of control periods >= 1, got {frame_skip!r}")
         if not (error_scale_m > 0.0 and math.isfinite(error_scale_m) and energy_weight >= 0.0):

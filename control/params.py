@@ -22,6 +22,8 @@ class ControlParams:
         smc: the open constants of the sliding-mode controllers (``[smc]``).
         readings: the selectable readings of the paper (``[smc]``).
         presets: preset name -> axis name -> Table 2/3 gains (``[preset.sim.x1]``, ...).
+        plugin: values of a plug-in controller's declared parameters (``[plugin]``, control.plugins),
+            replacing its defaults; empty for the built-in controllers.
     """
 
     plant: dict[str, NominalAxis]
@@ -29,3 +31,4 @@ class ControlParams:
     smc: SMCConstants | None = None
     readings: Readings = field(default_factory=Readings)
     presets: dict[str, dict[str, SMCGains]] = field(default_factory=dict)
+    plugin: dict[str, float] = field(default_factory=dict)

@@ -25,6 +25,7 @@ message; the twin turns them into its own one-line errors.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import importlib
 import importlib.metadata
@@ -345,8 +346,16 @@ class PluginController(Controller):
 
 
 def build(spec: str, nominal: Mapping[str, NominalAxis], period_s: float,
-          force_limits_N: Mapping[str, float]) -> PluginController:
-    """The plug-in ``spec`` on the axes of ``nominal`` (raises PluginError)."""
+          force_limits_N: Mapping[str, float], parameters: Mapping[str, float] | None = None) -> PluginController:
+    """The plug-in ``spec`` on the axes of ``nominal``, with ``parameters`` (a parameter file's ``[plugin]``)
+    in place of its declared defaults (raises PluginError, also for a name it does not declare)."""
     plugin = load(spec)
+    if parameters:
+        unknown = sorted(set(parameters) - set(plugin.parameters))
+        if unknown:
+            declared = ", ".join(plugin.parameters) or "none"
+            raise PluginError(f"{spec}: [plugin] {', '.join(unknown)} is not one of its parameters (it declares "
+                              f"{declared})")
+        plugin = dataclasses.replace(plugin, parameters={**plugin.parameters, **parameters})
     return PluginController(plugin, {axis: PluginAxis(plugin, AxisSetup(axis, nom, period_s, force_limits_N[axis]))
                                      for axis, nom in nominal.items()})

@@ -116,5 +116,6 @@ def make_controller(name: str, params: ControlParams, period_s: float,
         control.plugins.PluginError: for a plug-in that is unknown, cannot be loaded or built.
     """
     if is_plugin(name):
-        return plugins.build(name, params.plant, period_s, force_limits_N)
+        return plugins.build(name, params.plant, period_s, force_limits_N, params.plugin)
+    # [plugin] is for plug-ins only: a sweep of a built-in law beside a plug-in shares one parameter file
     return CONTROLLERS[name](name, params, period_s, force_limits_N, preset)

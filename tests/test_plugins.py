@@ -296,3 +296,22 @@ def test_a_sweep_runs_a_plugin_variant_by_variant(tmp_path):
     assert proc.returncode == 0, proc.stderr
     rows = out.read_text().splitlines()[1:]
     assert len(rows) == 2 and all(r.startswith(f"{EXAMPLE},") and ",ok," in r for r in rows)
+
+
+def test_a_parameter_files_plugin_table_sets_the_declared_parameters(tmp_path):
+    path = tmp_path / "mine.toml"
+    path.write_text("[plugin]\nbandwidth_hz = 60.0\n")
+    config = _short(str(REPO / EXAMPLE), params=path)
+    setup = prepare(config)
+    controller = build_controller(setup)
+    assert controller.plugin.parameters == {"bandwidth_hz": 60.0, "damping_ratio": 1.0}
+    assert describe_run(setup, controller)["controller_plugin"]["parameters"]["bandwidth_hz"] == 60.0
+    faster, default = run(setup), run(prepare(_short(str(REPO / EXAMPLE))))
+    assert faster.axes["x1"].max_abs_error_m < default.axes["x1"].max_abs_error_m
+    path.write_text("[plugin]\nbandwith_hz = 60.0\n")
+    with pytest.raises(ParameterError, match=r"\[plugin\] bandwith_hz is not one of its parameters \(it declares "
+                                             r"bandwidth_hz, damping_ratio\)"):
+        build_controller(prepare(config))
+    path.write_text("[plugin]\nbandwidth_hz = \"fast\"\n")
+    with pytest.raises(ParameterError, match=r"\[plugin\] bandwidth_hz must be a finite number"):
+        prepare(config)

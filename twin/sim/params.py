@@ -117,7 +117,7 @@ def load_params(path: str | Path | None = None) -> ControlParams:
     doc = _read_toml(path)
     if path.resolve() != DEFAULT_PARAMS_FILE.resolve():
         doc = _layered(_read_toml(DEFAULT_PARAMS_FILE), doc)
-    known = ("plant", "cascade", "smc", "preset")
+    known = ("plant", "cascade", "smc", "preset", "plugin")
     for key in doc:
         if key not in known:
             raise ParameterError(f"{source}: unknown section [{key}] (expected one of: {', '.join(known)})")
@@ -135,4 +135,14 @@ def load_params(path: str | Path | None = None) -> ControlParams:
     return ControlParams(
         plant=_per_axis(NominalAxis, doc["plant"], "plant", source),
         cascade=_sections((CascadeTuning,), doc.get("cascade", {}), "cascade", source)[0],
-        smc=smc, readings=readings, presets=presets)
+        smc=smc, readings=readings, presets=presets, plugin=_plugin(doc.get("plugin", {}), source))
+
+
+def _plugin(table: Any, source: str) -> dict[str, float]:
+    """``[plugin]``: a plug-in controller's parameters, name -> finite number (which names it declares is
+    checked when it is built: control.plugins)."""
+    table = _table(table, "plugin", source)
+    for name, value in table.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ParameterError(f"{source}: [plugin] {name} must be a finite number, got {value!r}")
+    return {name: float(value) for name, value in table.items()}

@@ -95,6 +95,18 @@ def test_a_sweep_on_a_local_cluster_writes_the_local_sweeps_csv_bit_for_bit(tmp_
 
 
 @pytest.mark.slow
+def test_a_plugin_sweeps_on_a_local_cluster_as_it_does_here(tmp_path):
+    """A plug-in controller (a file at the same path on every worker) gives the local sweep's CSV."""
+    args = ("--controller", f"{REPO / 'examples' / 'pd_feedforward.py'}:PDFeedforward", "--vary", "inertia=0.9,1.1",
+            "--duration", "0.05")
+    here, there = tmp_path / "here.csv", tmp_path / "there.csv"
+    assert cli("twin.sweep", *args, "--out", str(here)).returncode == 0
+    proc = cli("twin.sweep", *args, "--dask", "local:2", "--out", str(there), timeout=180)
+    assert proc.returncode == 0, proc.stderr
+    assert there.read_text() == here.read_text()
+
+
+@pytest.mark.slow
 def test_a_sweep_on_a_scheduler_and_two_workers_writes_the_local_sweeps_csv(tmp_path, local_csv):
     with scheduler_and_workers(tmp_path) as (address, _, _):
         out = tmp_path / "remote.csv"

@@ -231,7 +231,11 @@ def main(argv: list[str] | None = None) -> int:
                 raise TwinError(f"cannot start the recorders: {' '.join(str(exc).split())}") from None
             if recorders.viewer_url:
                 print(f"Rerun web viewer: {recorders.viewer_url}", flush=True)
-            report = run(setup, [*recorders.sinks, *series], controller, recorders.block_steps)
+            try:
+                report = run(setup, [*recorders.sinks, *series], controller, recorders.block_steps)
+            except BaseException:       # a signal before the loop took over: the writer must not wait forever
+                recorders.close()
+                raise
             recorders.close()
             output_errors = list(recorders.errors)
         else:

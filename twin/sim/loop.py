@@ -147,8 +147,8 @@ def run_variants(plants: Sequence[FeedDrive], controllers: Sequence[Controller],
         try:
             loop.advance(round(duration_s / period_s))
         finally:
-            results = loop.close()
-    return results
+            loop.close()
+    return loop.close()                 # again, out of the context: with a signal that came until its end
 
 
 class ClosedLoop:
@@ -219,8 +219,8 @@ class ClosedLoop:
         return self.running
 
     def close(self) -> list[RunResult]:
-        """End the run (once; later calls return the same): each variant's result, in order, and
-        every sink closed with its status, a signal meanwhile only noted."""
+        """End the run (once; later calls return the same results, with a signal noted since): each
+        variant's result, in order, and every sink closed with its status, a signal meanwhile only noted."""
         if self._results is None:
             with self.deferring_signals():
                 results = self._run.results(self._stop[0] if self._stop else None, self._failure)
@@ -228,10 +228,10 @@ class ClosedLoop:
                 for result, variant_sinks in zip(results, self.sinks):
                     for sink in variant_sinks:
                         sink.close(result.status)
-            if self._stop and not any(r.signal for r in results):
-                # The signal came after the last period, while the sinks closed: the run is whole, but the
-                # caller must still learn of the signal (a command then ends with 130/143, never 0).
-                self._results = [dataclasses.replace(r, signal=self._stop[0]) for r in results]
+        if self._stop and not any(r.signal for r in self._results):
+            # The signal came after the last period, while the sinks closed: the run is whole, but the
+            # caller must still learn of the signal (a command then ends with 130/143, never 0).
+            self._results = [dataclasses.replace(r, signal=self._stop[0]) for r in self._results]
         return self._results
 
 

@@ -237,8 +237,8 @@ class FeedDriveEnv(gym.Env):
         info = {"time_s": loop.period * CONTROL_PERIOD_S, "error_cost": error_cost, "energy_cost": energy_cost}
         if terminated or truncated:
             report = self._end()
-            if report.status == "interrupted":
-                raise KeyboardInterrupt(report.message)
+            if report.signal is not None:   # Ctrl-C or SIGTERM during the episode, or as it ended: the caller's
+                report.raise_if_interrupted()
             if terminated:
                 reward -= self._lost_cost(loop.period)
             info.update(report=report, status=report.status, message=report.message)

@@ -7,6 +7,7 @@ import importlib
 import math
 import runpy
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -162,3 +163,29 @@ def test_the_random_policy_example_runs(capsys):
     example["main"](["--duration", "0.05"])
     out = capsys.readouterr().out
     assert out.count(" ok ") == 2 and "random return" in out
+
+
+def test_ctrl_c_during_an_episode_reaches_the_caller(tmp_path):
+    """A Ctrl-C while a step runs ends the episode's run cleanly (the loop defers it) and then raises
+    KeyboardInterrupt from step: a training loop stops, it never sees an episode end instead."""
+    law = tmp_path / "interrupting.py"
+    law.write_text(textwrap.dedent(f'''
+        import os, signal, sys
+        sys.path.insert(0, {str(REPO / "examples")!r})
+        from pd_feedforward import PDFeedforward
+
+        class InterruptsOnce(PDFeedforward):
+            sent = False
+            def update(self, t_s, x_r, v_r, a_r, x, v):
+                if t_s >= 0.01 and not InterruptsOnce.sent:
+                    InterruptsOnce.sent = True
+                    os.kill(os.getpid(), signal.SIGINT)
+                return super().update(t_s, x_r, v_r, a_r, x, v)
+    '''))
+    env = twin_gym.FeedDriveEnv(base=f"{law}:InterruptsOnce", config=RunConfig(duration_s=0.1))
+    env.reset(seed=0)
+    with pytest.raises(KeyboardInterrupt):
+        for _ in range(100):
+            env.step(np.zeros(2))
+    with pytest.raises(RuntimeError, match="call reset"):      # the episode's run was closed, not left open
+        env.step(np.zeros(2))

@@ -43,11 +43,11 @@ def results_text(r: Results, figs: dict[str, Path], out_dir: Path, command: str,
         "scenario": sc, "circle_table": "\n".join(circle_table(r, sc)),
         "circle_image": f"![circle, {sc}]({_relative(figs[f'circle-{sc}'], out_dir)})"}) for sc in CIRCLE_SCENARIOS]
     calibrated = render("calibrated", calibrated_fields(r, seeds)) if r.calibrated else render("calibrated_missing", {})
-    reduced = bool(reduced_banner(duration_s, seeds))
+    banner = reduced_banner(duration_s, seeds)
     return render("results", {**results_fields(r, figs, out_dir, command, wall_s, seeds),
-                              "reduced_banner": reduced_banner(duration_s, seeds),
+                              "reduced_banner": banner,
                               # what changed compares full runs: a reduced run's numbers are not comparable
-                              "what_changed": "" if reduced else render("what_changed", what_changed_fields(r)),
+                              "what_changed": "" if banner else render("what_changed", what_changed_fields(r)),
                               "circle_sections": "\n".join(circles), "calibrated": calibrated,
                               "machine": render("machine", machine_fields(r, seeds))})
 

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from twin.errors import ParameterError
-from twin.plant.feed_drive import AXES, LUGRE_LEVELS, passive_elements, warnings_refused
+from twin.plant.feed_drive import AXES, LUGRE_LEVELS, passive_elements
 
 PLANT_FACTORS = {
     "inertia": "Je as a whole: the mass and inertia of every body and the armature of every joint, so that "
@@ -98,12 +98,10 @@ def plant_fields(model: mujoco.MjModel, factors: Mapping[str, float]) -> dict[st
 
 
 def apply_plant_factors(model: mujoco.MjModel, factors: Mapping[str, float]) -> None:
-    """Scale ``model``'s fields in place and recompute its derived constants (as the compiler would)."""
+    """Scale ``model``'s fields in place; the plant's :meth:`FeedDrive.model_changed` then recomputes the
+    derived constants (``mj_setConst``, as the compiler would) and refuses a plant MuJoCo warns about."""
     for name, values in plant_fields(model, factors).items():
         getattr(model, name)[:] = values
-    described = ", ".join(f"{name}={value:g}" for name, value in factors.items())
-    with warnings_refused(f"the plant with {described}"):
-        mujoco.mj_setConst(model, mujoco.MjData(model))
 
 
 def variation_names(gain_names: tuple[str, ...], constant_names: tuple[str, ...]) -> list[str]:

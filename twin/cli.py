@@ -22,17 +22,16 @@ from twin.plant.feed_drive import AXES, DEFAULT_MODEL
 from twin.plant.profiles import PROFILES
 from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS
 from twin.reference.trajectory import NAMED
+from twin.startup import EXIT_SIGNAL, stdout_gone
 
-_NUMBER = r"-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
-NEGATIVE_NUMBERS = re.compile(rf"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,{_NUMBER})*$")
+_UNSIGNED = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+NEGATIVE_NUMBERS = re.compile(rf"^-{_UNSIGNED}(,-?{_UNSIGNED})*$")
 """A command-line word that is a negative number or a comma-separated list starting with one."""
 
 EXIT_USAGE = 2
 """Exit status of every user error (bad option, file, model, parameter)."""
 EXIT_RUN_FAILED = 1
 """Exit status of a run that diverged."""
-EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
-"""Exit status of a run ended by a signal (128 + signal number, as shells report it)."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -174,11 +173,11 @@ def check_distinct_outputs(outputs: dict[str, Path | None], inputs: dict[str, Pa
     """
     read: dict[tuple[int, int], str] = {}
     for option, path in (inputs or {}).items():
-        try:
-            info = os.stat(path) if path is not None else None
-        except OSError:
+        if path is None:
             continue
-        if info is None:
+        try:
+            info = os.stat(path)
+        except OSError:
             continue
         if not stat.S_ISREG(info.st_mode):
             raise TwinError(f"{option} {path}: is {_kind(info.st_mode)}, not a regular file; save it to a file "
@@ -303,7 +302,7 @@ def guarded(prog: str, body: Callable[[], int], interrupted: str = "") -> int:
     try:
         return body()
     except BrokenPipeError:           # the reader of stdout left (| head): the work is done, not an error
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        stdout_gone()
         return 0
     except SimulationError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)

@@ -23,8 +23,9 @@ import sys
 from collections.abc import Callable
 from typing import NoReturn
 
-EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
-"""Exit status of a command ended by a signal (128 + signal number, as shells report it)."""
+EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}
+"""Exit status of a command ended by a signal (128 + signal number, as shells report it); every
+command's (twin.cli re-exports it)."""
 
 
 def command_name() -> str:
@@ -37,8 +38,9 @@ def command_name() -> str:
 
 def _end(signum, frame) -> None:
     _flush()
-    os.write(2, f"{command_name()}: interrupted by {signal.Signals(signum).name}\n".encode())
-    os._exit(EXIT_SIGNAL[signum])
+    name = signal.Signals(signum).name
+    os.write(2, f"{command_name()}: interrupted by {name}\n".encode())
+    os._exit(EXIT_SIGNAL[name])
 
 
 def _flush() -> None:
@@ -47,6 +49,12 @@ def _flush() -> None:
             stream.flush()
         except (OSError, RuntimeError, ValueError):    # closed, or interrupted in its own write
             pass
+
+
+def stdout_gone() -> None:
+    """The reader of stdout left (``| head``): the work is done, not an error; what is still printed goes
+    to /dev/null instead of raising BrokenPipeError again at exit."""
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
 def run_command(main: Callable[[], int]) -> NoReturn:
@@ -61,7 +69,7 @@ def run_command(main: Callable[[], int]) -> NoReturn:
             print(exc.code, file=sys.stderr)
             status = 1
     except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        stdout_gone()
         status = 0
     atexit._run_exitfuncs()         # what the libraries registered (viewers stopped, pools joined)
     _flush()
@@ -73,5 +81,5 @@ def end_on_signals() -> None:
 
     A shell starts background jobs with SIGINT ignored; the command's `kill -INT` must still end it.
     """
-    for signum in EXIT_SIGNAL:
-        signal.signal(signum, _end)
+    for name in EXIT_SIGNAL:
+        signal.signal(signal.Signals[name], _end)

@@ -198,11 +198,8 @@ class RecorderProcess(Sink):
         """Queue a call for the writer, if it still lives: a writer that died (killed, out of memory) is
         noticed at the next block (a simulated second, a fraction of a second of wall clock), its
         unfinished files removed, and the run goes on without them."""
-        if self.errors:
-            return
-        if self._lost():
-            return
-        self._tasks.put(task)
+        if not (self.errors or self._lost()):
+            self._tasks.put(task)
 
     def _lost(self) -> bool:
         """Whether the writer is gone or stopped; then say so once and remove its unfinished files."""

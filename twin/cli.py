@@ -20,6 +20,7 @@ from control.smc import REFERENCE_INPUTS, SWITCHING_FACTORS
 from twin.errors import SimulationError, Terminated, TwinError
 from twin.plant.feed_drive import AXES, DEFAULT_MODEL
 from twin.plant.profiles import PROFILES
+from twin.record.staging import is_devnull
 from twin.reference.scenarios import DEFAULT_SCENARIO, SCENARIOS
 from twin.reference.trajectory import NAMED
 from twin.startup import EXIT_SIGNAL, stdout_gone
@@ -185,7 +186,7 @@ def check_distinct_outputs(outputs: dict[str, Path | None], inputs: dict[str, Pa
         read.setdefault((info.st_dev, info.st_ino), option)
     seen: dict[object, str] = {}
     for option, path in outputs.items():
-        if path is None or os.path.realpath(path) == os.devnull:     # /dev/null may take several
+        if path is None or is_devnull(path):     # /dev/null may take several
             continue
         try:
             info = os.stat(path)
@@ -222,7 +223,7 @@ def check_output_path(path: Path) -> None:
         state = "a symbolic link" if path.exists() else "a dangling symbolic link"
         raise TwinError(f"{path}: is {state} (to {target}); outputs are never written through a link: "
                         "name the file itself")
-    if os.path.realpath(path) == os.devnull:
+    if is_devnull(path):
         return
     if path.exists() and not path.is_file():
         raise TwinError(f"{path}: is {_kind(path.stat().st_mode)}, not a file; an output must be a regular "

@@ -14,9 +14,15 @@ import os
 from pathlib import Path
 
 
+def is_devnull(path: str | Path) -> bool:
+    """Whether ``path`` is /dev/null (or a name of it): the one output that is not a regular file, written
+    directly, and that several outputs may share."""
+    return os.path.realpath(path) == os.devnull
+
+
 def staging_path(final: Path, pid: int | None = None) -> Path:
     """Where the process ``pid`` (this one by default) writes ``final`` until it is complete."""
-    if os.path.realpath(final) == os.devnull:
+    if is_devnull(final):
         return final
     return final.with_name(f".{final.name}.{os.getpid() if pid is None else pid}.part")
 
@@ -58,7 +64,5 @@ def disk_full(folder: Path) -> bool:
 def discard_staged(finals, pid: int) -> None:
     """Remove the files the process ``pid`` was writing for ``finals`` (it died before finishing them)."""
     for final in finals:
-        if final is not None:
-            staged = staging_path(Path(final), pid)
-            if staged != Path(final):
-                staged.unlink(missing_ok=True)
+        if final is not None and not is_devnull(final):
+            staging_path(Path(final), pid).unlink(missing_ok=True)
